@@ -1,0 +1,113 @@
+#pragma once
+/// Self-registration of accelerators by name, and `name:key=value,...` specifications.
+#include "accel/api/accelerator.h"
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace accelbench {
+
+/// Capabilities an accelerator declares; the cross-check and the bench skip the rest.
+enum Capability : uint32_t {
+    kCapTriangles = 1u << 0,
+    kCapSpheres = 1u << 1,
+    kCapCones = 1u << 2,
+    kCapMotionBlur = 1u << 3,
+};
+/// Names of the capability bits set in `caps` ("triangles", "spheres", ...).
+std::vector<std::string> capability_names(uint32_t caps);
+
+/// One parameter: its key, default value (as text) and meaning.
+struct ParamSpec {
+    std::string key;
+    std::string default_value;
+    std::string meaning;
+};
+
+/// Parameter values of one accelerator instance, validated against its ParamSpec table.
+/// Getters parse the text and throw UsageError naming the accelerator, key and value.
+class Params {
+public:
+    Params(std::string accel_name, std::vector<std::pair<std::string, std::string>> values)
+        : m_accel(std::move(accel_name)), m_values(std::move(values)) {}
+    const std::string& text(const std::string& key) const;
+    long integer(const std::string& key, long min, long max) const;
+    double real(const std::string& key, double min, double max) const;
+    bool boolean(const std::string& key) const;
+    /// The value, which must be one of `options`.
+    std::string choice(const std::string& key, const std::vector<std::string>& options) const;
+    /// All keys with their values, in table order.
+    const std::vector<std::pair<std::string, std::string>>& values() const { return m_values; }
+
+private:
+    [[noreturn]] void bad(const std::string& key, const std::string& expected) const;
+    std::string m_accel;
+    std::vector<std::pair<std::string, std::string>> m_values;
+};
+
+using AcceleratorFactory = std::function<std::unique_ptr<Accelerator>(const Params&)>;
+
+/// One registered accelerator.
+struct AcceleratorEntry {
+    std::string name;
+    std::string doc;
+    std::vector<ParamSpec> params;
+    uint32_t capabilities = 0;
+    bool baseline = false;  ///< external code compared with tolerance (Embree, CGAL)
+    bool test_only = false; ///< hidden from `all` and `list` (deliberately broken variants)
+    AcceleratorFactory factory;
+};
+
+/// A created accelerator together with its canonical specification.
+struct AcceleratorInstance {
+    std::unique_ptr<Accelerator> accel;
+    const AcceleratorEntry* entry = nullptr;
+    std::string spec; ///< canonical "name:key=value,..." with every key
+};
+
+/// Process-wide table of accelerators. Entries add themselves at static-initialisation time.
+class Registry {
+public:
+    static Registry& instance();
+    /// Add an entry; throws InvariantError on a duplicate name.
+    void add(AcceleratorEntry entry);
+    /// Entry by exact name, or nullptr.
+    const AcceleratorEntry* find(const std::string& name) const;
+    /// Every entry sorted by name; test-only ones only when asked.
+    std::vector<const AcceleratorEntry*> entries(bool include_test_only = false) const;
+    /// Parse "name[:key=value,...]" and create the accelerator (not yet built). Unknown names,
+    /// unknown keys, repeated keys and bad values throw UsageError.
+    AcceleratorInstance create(const std::string& spec) const;
+    /// Names for `--accels all|A,B`: "all" is every non-test-only entry.
+    std::vector<std::string> expand(const std::string& list) const;
+
+private:
+    std::vector<AcceleratorEntry> m_entries;
+};
+
+/// Helper whose constructor registers an entry; used by ACCELBENCH_REGISTER_ACCELERATOR.
+struct Registrar {
+    explicit Registrar(AcceleratorEntry entry) { Registry::instance().add(std::move(entry)); }
+};
+
+} // namespace accelbench
+
+#define ACCELBENCH_CONCAT_INNER(a, b) a##b
+#define ACCELBENCH_CONCAT(a, b) ACCELBENCH_CONCAT_INNER(a, b)
+
+/// Register `Class` (constructible from `const Params&`) under `name`. Put it in the
+/// accelerator's own .cpp; nothing else needs editing.
+///   ACCELBENCH_REGISTER_ACCELERATOR(BvhAccel, "bvh", "SAH BVH", kCapTriangles,
+///                                   {{"leaf_size", "4", "max primitives per leaf"}})
+#define ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, baseline, test_only, ...)       \
+    static ::accelbench::Registrar ACCELBENCH_CONCAT(accelbench_registrar_, __LINE__)(             \
+        ::accelbench::AcceleratorEntry{                                                            \
+            name, doc, std::vector<::accelbench::ParamSpec> __VA_ARGS__, caps, baseline,           \
+            test_only, [](const ::accelbench::Params& p) -> std::unique_ptr<::accelbench::Accelerator> { \
+                return std::make_unique<Class>(p);                                                 \
+            }})
+#define ACCELBENCH_REGISTER_ACCELERATOR(Class, name, doc, caps, ...)                               \
+    ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, false, false, __VA_ARGS__)

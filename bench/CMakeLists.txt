@@ -1,0 +1,2 @@
+add_executable(accelbench_bench_kernels kernels.cpp)
+target_link_libraries(accelbench_bench_kernels PRIVATE accelbench_core benchmark::benchmark)

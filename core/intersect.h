@@ -1,0 +1,253 @@
+#pragma once
+/// Header-only ray-primitive kernels and their accuracy variants.
+///
+/// Every accelerator reaches these through PrimitiveSet, so t, u and v come out bit-identical
+/// whichever accelerator found the hit. Compiled with -ffp-contract=off everywhere.
+#include "core/bounds.h"
+#include "core/ray.h"
+
+#include <cmath>
+#include <utility>
+
+namespace accelbench {
+
+/// A ray with the per-ray precomputation every kernel shares: reciprocal direction for slab
+/// tests and the shear constants of the watertight triangle test (Woop, Benthin, Wald 2013).
+struct PreparedRay {
+    Ray ray;
+    Vec3f inv_dir{0.0f};
+    int kx = 0, ky = 1, kz = 2;
+    float sx = 0.0f, sy = 0.0f, sz = 1.0f;
+    bool valid = false;
+
+    PreparedRay() = default;
+    explicit PreparedRay(const Ray& r) : ray(r) {
+        valid = ray_is_valid(r);
+        if (!valid) return;
+        if (ray.tmin == 0.0f) ray.tmin = 0.0f; // -0.0 behaves as +0.0
+        inv_dir = Vec3f(1.0f / r.direction.x, 1.0f / r.direction.y, 1.0f / r.direction.z);
+        kz = max_abs_axis(r.direction);
+        kx = kz == 2 ? 0 : kz + 1;
+        ky = kx == 2 ? 0 : kx + 1;
+        if (r.direction[kz] < 0.0f) std::swap(kx, ky); // preserve winding
+        sx = r.direction[kx] / r.direction[kz];
+        sy = r.direction[ky] / r.direction[kz];
+        sz = 1.0f / r.direction[kz];
+    }
+};
+
+/// gamma(n) of Pharr, Jakob, Humphreys: a bound on the relative error of n float operations.
+constexpr float gamma_bound(int n) {
+    constexpr float eps = 0.5f * std::numeric_limits<float>::epsilon();
+    return (n * eps) / (1.0f - n * eps);
+}
+
+/// Slab test over the closed interval [tnear, tfar]. With `conservative` the far distance is
+/// enlarged by 1 + 2*gamma(3) so that a box the ray touches is never missed (Ize 2013).
+/// NaN slab distances (origin on a slab plane with a zero direction component) are ignored by
+/// the min/max order, which keeps rays lying in a face plane inside the box.
+template <bool conservative = true>
+inline bool intersect_box(const PreparedRay& r, const Bounds3f& b, float tnear, float tfar,
+                          float* t_entry = nullptr) {
+    for (int a = 0; a < 3; ++a) {
+        float t0 = (b.lo[a] - r.ray.origin[a]) * r.inv_dir[a];
+        float t1 = (b.hi[a] - r.ray.origin[a]) * r.inv_dir[a];
+        if (r.inv_dir[a] < 0.0f) std::swap(t0, t1);
+        if constexpr (conservative) t1 *= 1.0f + 2.0f * gamma_bound(3);
+        tnear = t0 > tnear ? t0 : tnear; // NaN t0 keeps tnear
+        tfar = t1 < tfar ? t1 : tfar;    // NaN t1 keeps tfar
+        if (tnear > tfar) return false;
+    }
+    if (t_entry) *t_entry = tnear;
+    return true;
+}
+
+/// Result of a primitive kernel before the interval and tie checks.
+struct KernelHit {
+    float t, u, v;
+};
+
+/// Watertight ray-triangle test (Woop, Benthin, Wald, JCGT 2013), two-sided.
+/// u and v are the barycentric weights of v1 and v2. Falls back to double precision for edge
+/// functions that are exactly zero, as the paper does.
+inline bool intersect_triangle_watertight(const PreparedRay& r, const Vec3f& v0, const Vec3f& v1,
+                                          const Vec3f& v2, KernelHit& out) {
+    const Vec3f a = v0 - r.ray.origin;
+    const Vec3f b = v1 - r.ray.origin;
+    const Vec3f c = v2 - r.ray.origin;
+    const float ax = a[r.kx] - r.sx * a[r.kz];
+    const float ay = a[r.ky] - r.sy * a[r.kz];
+    const float bx = b[r.kx] - r.sx * b[r.kz];
+    const float by = b[r.ky] - r.sy * b[r.kz];
+    const float cx = c[r.kx] - r.sx * c[r.kz];
+    const float cy = c[r.ky] - r.sy * c[r.kz];
+    float u = cx * by - cy * bx;
+    float v = ax * cy - ay * cx;
+    float w = bx * ay - by * ax;
+    if (u == 0.0f || v == 0.0f || w == 0.0f) {
+        u = float(double(cx) * double(by) - double(cy) * double(bx));
+        v = float(double(ax) * double(cy) - double(ay) * double(cx));
+        w = float(double(bx) * double(ay) - double(by) * double(ax));
+    }
+    if ((u < 0.0f || v < 0.0f || w < 0.0f) && (u > 0.0f || v > 0.0f || w > 0.0f)) return false;
+    const float det = u + v + w;
+    if (det == 0.0f) return false;
+    const float az = r.sz * a[r.kz];
+    const float bz = r.sz * b[r.kz];
+    const float cz = r.sz * c[r.kz];
+    const float t_scaled = u * az + v * bz + w * cz;
+    const float inv_det = 1.0f / det;
+    out.t = t_scaled * inv_det;
+    out.u = v * inv_det;
+    out.v = w * inv_det;
+    return std::isfinite(out.t);
+}
+
+/// Moller-Trumbore ray-triangle test (1997), two-sided; not watertight (an accuracy knob).
+inline bool intersect_triangle_moller(const PreparedRay& r, const Vec3f& v0, const Vec3f& v1,
+                                      const Vec3f& v2, KernelHit& out) {
+    const Vec3f e1 = v1 - v0;
+    const Vec3f e2 = v2 - v0;
+    const Vec3f p = glm::cross(r.ray.direction, e2);
+    const float det = glm::dot(e1, p);
+    if (det == 0.0f) return false;
+    const float inv_det = 1.0f / det;
+    const Vec3f s = r.ray.origin - v0;
+    const float u = glm::dot(s, p) * inv_det;
+    if (u < 0.0f || u > 1.0f) return false;
+    const Vec3f q = glm::cross(s, e1);
+    const float v = glm::dot(r.ray.direction, q) * inv_det;
+    if (v < 0.0f || u + v > 1.0f) return false;
+    out.t = glm::dot(e2, q) * inv_det;
+    out.u = u;
+    out.v = v;
+    return std::isfinite(out.t);
+}
+
+/// Moller-Trumbore evaluated in double precision and rounded once (an accuracy knob and the
+/// t reference of the accuracy sweep).
+inline bool intersect_triangle_double(const PreparedRay& r, const Vec3f& v0f, const Vec3f& v1f,
+                                      const Vec3f& v2f, KernelHit& out) {
+    const Vec3d v0(v0f), v1(v1f), v2(v2f), o(r.ray.origin), d(r.ray.direction);
+    const Vec3d e1 = v1 - v0, e2 = v2 - v0;
+    const Vec3d p = glm::cross(d, e2);
+    const double det = glm::dot(e1, p);
+    if (det == 0.0) return false;
+    const Vec3d s = o - v0;
+    const double u = glm::dot(s, p) / det;
+    if (u < 0.0 || u > 1.0) return false;
+    const Vec3d q = glm::cross(s, e1);
+    const double v = glm::dot(d, q) / det;
+    if (v < 0.0 || u + v > 1.0) return false;
+    out.t = float(glm::dot(e2, q) / det);
+    out.u = float(u);
+    out.v = float(v);
+    return std::isfinite(out.t);
+}
+
+/// Pick the nearest root of the sphere/cone quadratic inside [tmin, tmax].
+inline bool pick_root(double t0, double t1, const Ray& ray, float& t) {
+    if (t0 > t1) std::swap(t0, t1);
+    const float f0 = float(t0), f1 = float(t1);
+    if (f0 >= ray.tmin && f0 <= ray.tmax) {
+        t = f0;
+        return true;
+    }
+    if (f1 >= ray.tmin && f1 <= ray.tmax) {
+        t = f1;
+        return true;
+    }
+    return false;
+}
+
+/// Numerically stable ray-sphere test in double precision (Haines et al., Ray Tracing Gems
+/// ch. 7: the discriminant from the closest-approach vector, roots via c/q and q/a).
+inline bool intersect_sphere_stable(const PreparedRay& r, const Vec3f& center, float radius,
+                                    KernelHit& out) {
+    const Vec3d f = Vec3d(r.ray.origin) - Vec3d(center);
+    const Vec3d d(r.ray.direction);
+    const double rad = radius;
+    const double a = glm::dot(d, d);
+    const double b_half = -glm::dot(f, d);
+    const Vec3d l = f + (b_half / a) * d;
+    const double disc = a * (rad * rad - glm::dot(l, l));
+    if (disc < 0.0) return false;
+    const double c = glm::dot(f, f) - rad * rad;
+    const double q = b_half + std::copysign(std::sqrt(disc), b_half);
+    double t0, t1;
+    if (q == 0.0) {
+        t0 = t1 = 0.0; // origin at the centre of a zero sphere or on the surface, tangent
+        if (c != 0.0) return false;
+    } else {
+        t0 = c / q;
+        t1 = q / a;
+    }
+    if (!pick_root(t0, t1, r.ray, out.t)) return false;
+    out.u = out.v = 0.0f;
+    return true;
+}
+
+/// Textbook ray-sphere test in float: b^2 - 4ac (an accuracy knob; loses hits far away).
+inline bool intersect_sphere_naive(const PreparedRay& r, const Vec3f& center, float radius,
+                                   KernelHit& out) {
+    const Vec3f f = r.ray.origin - center;
+    const Vec3f& d = r.ray.direction;
+    const float a = glm::dot(d, d);
+    const float b = 2.0f * glm::dot(f, d);
+    const float c = glm::dot(f, f) - radius * radius;
+    const float disc = b * b - 4.0f * a * c;
+    if (disc < 0.0f) return false;
+    const float s = std::sqrt(disc);
+    if (!pick_root((-b - s) / (2.0f * a), (-b + s) / (2.0f * a), r.ray, out.t)) return false;
+    out.u = out.v = 0.0f;
+    return true;
+}
+
+/// Open cone or cylinder (NFF `c`: no end caps) in double precision. u is the height fraction
+/// from base (0) to apex (1).
+inline bool intersect_cone(const PreparedRay& r, const Vec3f& base, float base_radius,
+                           const Vec3f& apex, float apex_radius, KernelHit& out) {
+    const Vec3d b(base), o(r.ray.origin), d(r.ray.direction);
+    Vec3d w = Vec3d(apex) - b;
+    const double height = glm::length(w);
+    if (!(height > 0.0)) return false;
+    w /= height;
+    const double r0 = base_radius;
+    const double slope = (double(apex_radius) - r0) / height; // radius change per unit height
+    const Vec3d q = o - b;
+    const double qh = glm::dot(q, w), dh = glm::dot(d, w);
+    const Vec3d qr = q - qh * w, dr = d - dh * w;
+    // |qr + t dr|^2 = (r0 + slope (qh + t dh))^2
+    const double rq = r0 + slope * qh, rd = slope * dh;
+    const double a = glm::dot(dr, dr) - rd * rd;
+    const double b_half = glm::dot(qr, dr) - rq * rd;
+    const double c = glm::dot(qr, qr) - rq * rq;
+    double roots[2];
+    int count = 0;
+    if (std::fabs(a) < 1e-300) {
+        if (b_half == 0.0) return false;
+        roots[count++] = -c / (2.0 * b_half);
+    } else {
+        const double disc = b_half * b_half - a * c;
+        if (disc < 0.0) return false;
+        const double qq = -(b_half + std::copysign(std::sqrt(disc), b_half));
+        roots[count++] = qq != 0.0 ? c / qq : 0.0;
+        roots[count++] = qq / a;
+        if (count == 2 && roots[0] > roots[1]) std::swap(roots[0], roots[1]);
+    }
+    for (int i = 0; i < count; ++i) {
+        const float t = float(roots[i]);
+        if (!(t >= r.ray.tmin && t <= r.ray.tmax)) continue;
+        const double h = qh + double(t) * dh;
+        if (h < 0.0 || h > height) continue;
+        // Beyond the tip of a true cone the quadratic has a mirrored nappe: reject r(h) < 0.
+        if (r0 + slope * h < 0.0) continue;
+        out.t = t;
+        out.u = float(h / height);
+        out.v = 0.0f;
+        return true;
+    }
+    return false;
+}
+
+} // namespace accelbench

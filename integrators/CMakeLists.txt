@@ -1,0 +1,2 @@
+add_library(accelbench_integrators STATIC whitted.cpp)
+target_link_libraries(accelbench_integrators PUBLIC accelbench_accel_api PRIVATE TBB::tbb)

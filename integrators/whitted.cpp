@@ -1,0 +1,1 @@
+int accelbench_integrators_placeholder;
