@@ -1,4 +1,4 @@
-add_library(accelbench_accel_api STATIC api/registry.cpp)
+add_library(accelbench_accel_api STATIC api/registry.cpp api/compare.cpp)
 target_link_libraries(accelbench_accel_api PUBLIC accelbench_core)
 
 # Every sub-folder with a CMakeLists.txt is an accelerator: adding one edits no list here.

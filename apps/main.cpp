@@ -1,3 +1,59 @@
-#include "accel/api/registry.h"
+/// `accelbench`: the command-line program. Exit codes: 0 ok, 1 a check failed, 2 bad input/usage.
+#include "apps/app.h"
+#include "apps/commands.h"
+#include "core/errors.h"
+
 #include <iostream>
-int main() { for (auto* e : accelbench::Registry::instance().entries()) std::cout << e->name << "\n"; }
+#include <map>
+
+int main(int argc, char** argv) {
+    using namespace accelbench;
+    CLI::App cli{
+        "AccelBench: a testbed for ray-tracing acceleration structures.\n"
+        "SCENE is a JSON scene, an NFF file, a bare mesh (OBJ, PLY, optionally .gz), or a\n"
+        "generator spec such as spd:balls:4. Exit codes: 0 ok, 1 a check failed, 2 bad\n"
+        "input or usage.",
+        "accelbench"};
+    cli.require_subcommand(1);
+    std::map<CLI::App*, app::Runner> runners;
+    auto add = [&](app::Runner (*adder)(CLI::App&)) {
+        const size_t before = cli.get_subcommands({}).size();
+        app::Runner r = adder(cli);
+        runners[cli.get_subcommands({}).at(before)] = std::move(r);
+    };
+    add(app::add_list_command);
+    add(app::add_info_command);
+    add(app::add_render_command);
+    add(app::add_trace_command);
+    add(app::add_crosscheck_command);
+    add(app::add_bench_command);
+    add(app::add_report_command);
+    add(app::add_spd_command);
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return cli.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return cli.exit(e);
+    } catch (const CLI::ParseError& e) {
+        cli.exit(e);
+        return app::kExitBadInput;
+    }
+    try {
+        for (auto& [sub, run] : runners)
+            if (sub->parsed()) return run();
+    } catch (const InputError& e) {
+        std::cerr << "accelbench: error: " << e.what() << "\n";
+        return app::kExitBadInput;
+    } catch (const UsageError& e) {
+        std::cerr << "accelbench: error: " << e.what() << "\n";
+        return app::kExitBadInput;
+    } catch (const std::bad_alloc&) {
+        std::cerr << "accelbench: error: out of memory\n";
+        return app::kExitBadInput;
+    } catch (const std::exception& e) {
+        std::cerr << "accelbench: internal error: " << e.what() << "\n";
+        return 3;
+    }
+    return app::kExitOk;
+}

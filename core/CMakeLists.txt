@@ -1,7 +1,8 @@
 add_library(accelbench_core STATIC
   primitive_set.cpp
   scene.cpp
-  image.cpp)
+  image.cpp
+  rayfile.cpp)
 target_include_directories(accelbench_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(accelbench_core PUBLIC glm::glm PRIVATE OpenImageIO::OpenImageIO)
 

@@ -56,8 +56,9 @@ public:
     do {                                                                                           \
         if (!((a)op(b))) {                                                                         \
             std::ostringstream accelbench_check_msg;                                               \
-            accelbench_check_msg << __FILE__ << ":" << __LINE__ << ": check failed: " #a " " #op  \
-                                    " " #b " (" << (a) << " vs " << (b) << ")";                    \
+            accelbench_check_msg << __FILE__ << ":" << __LINE__                                    \
+                                 << ": check failed: " #a " " #op " " #b " (" << (a) << " vs "     \
+                                 << (b) << ")";                                                    \
             throw ::accelbench::InvariantError(accelbench_check_msg.str());                        \
         }                                                                                          \
     } while (0)

@@ -21,4 +21,8 @@ struct Image {
 /// Throws UsageError for an unknown extension or a failed write.
 void write_image(const std::string& path, const Image& image);
 
+/// Write a row-major float32 array of `height` x `width` as a NumPy .npy file (version 1.0), the
+/// format the report reads per-pixel heatmaps in. Throws UsageError on failure.
+void write_npy(const std::string& path, const std::vector<float>& values, int width, int height);
+
 } // namespace accelbench

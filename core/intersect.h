@@ -6,6 +6,7 @@
 #include "core/bounds.h"
 #include "core/ray.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -67,6 +68,30 @@ struct KernelHit {
     float t, u, v;
 };
 
+/// The watertight test evaluated entirely in double precision, for triangles whose float edge
+/// functions overflow (coordinates beyond ~1e19). Same shear and the same rules as the float
+/// test, including the t error bound (negligible in double).
+inline bool intersect_triangle_watertight_wide(const PreparedRay& r, const Vec3f& v0,
+                                               const Vec3f& v1, const Vec3f& v2, KernelHit& out) {
+    const Vec3d o(r.ray.origin);
+    const Vec3d a = Vec3d(v0) - o, b = Vec3d(v1) - o, c = Vec3d(v2) - o;
+    const double sx = r.sx, sy = r.sy, sz = r.sz;
+    const double ax = a[r.kx] - sx * a[r.kz], ay = a[r.ky] - sy * a[r.kz];
+    const double bx = b[r.kx] - sx * b[r.kz], by = b[r.ky] - sy * b[r.kz];
+    const double cx = c[r.kx] - sx * c[r.kz], cy = c[r.ky] - sy * c[r.kz];
+    const double u = cx * by - cy * bx, v = ax * cy - ay * cx, w = bx * ay - by * ax;
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) return false;
+    const double det = u + v + w;
+    if (det == 0.0 || !std::isfinite(det)) return false;
+    const double t = (u * sz * a[r.kz] + v * sz * b[r.kz] + w * sz * c[r.kz]) / det;
+    const double scale = std::max({std::fabs(a[r.kz]), std::fabs(b[r.kz]), std::fabs(c[r.kz])});
+    if (!(t > 8.0 * std::numeric_limits<double>::epsilon() * scale * std::fabs(sz))) return false;
+    out.t = float(t);
+    out.u = float(v / det);
+    out.v = float(w / det);
+    return std::isfinite(out.t);
+}
+
 /// Watertight ray-triangle test (Woop, Benthin, Wald, JCGT 2013), two-sided.
 /// u and v are the barycentric weights of v1 and v2. Falls back to double precision for edge
 /// functions that are exactly zero, as the paper does.
@@ -89,6 +114,8 @@ inline bool intersect_triangle_watertight(const PreparedRay& r, const Vec3f& v0,
         v = float(double(ax) * double(cy) - double(ay) * double(cx));
         w = float(double(bx) * double(ay) - double(by) * double(ax));
     }
+    if (!std::isfinite(u) || !std::isfinite(v) || !std::isfinite(w))
+        return intersect_triangle_watertight_wide(r, v0, v1, v2, out);
     if ((u < 0.0f || v < 0.0f || w < 0.0f) && (u > 0.0f || v > 0.0f || w > 0.0f)) return false;
     const float det = u + v + w;
     if (det == 0.0f) return false;
@@ -100,7 +127,25 @@ inline bool intersect_triangle_watertight(const PreparedRay& r, const Vec3f& v0,
     out.t = t_scaled * inv_det;
     out.u = v * inv_det;
     out.v = w * inv_det;
-    return std::isfinite(out.t);
+    if (!std::isfinite(out.t)) return false;
+    // A hit must lie conservatively in front of the origin: t greater than the bound on its own
+    // rounding error (pbrt-v3 sec. 3.9.6, with the shear error taken from |S|*z rather than z,
+    // which is tighter and still a bound). Hits within that bound of the origin, including
+    // t = 0 on the surface the ray starts on, are not reported: this is what keeps spawned rays
+    // from re-hitting their own surface. Evaluated in double so the bound cannot overflow.
+    const double g2 = gamma_bound(2), g3 = gamma_bound(3), g5 = gamma_bound(5);
+    const double max_z = std::max({std::fabs(az), std::fabs(bz), std::fabs(cz)});
+    const double max_x = std::max({std::fabs(ax), std::fabs(bx), std::fabs(cx)});
+    const double max_y = std::max({std::fabs(ay), std::fabs(by), std::fabs(cy)});
+    const double max_kz = std::max({std::fabs(a[r.kz]), std::fabs(b[r.kz]), std::fabs(c[r.kz])});
+    const double delta_z = g3 * max_z;
+    const double delta_x = g5 * (max_x + 2.0 * std::fabs(r.sx) * max_kz);
+    const double delta_y = g5 * (max_y + 2.0 * std::fabs(r.sy) * max_kz);
+    const double delta_e = 2.0 * (g2 * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    const double max_e = std::max({std::fabs(u), std::fabs(v), std::fabs(w)});
+    const double delta_t =
+        3.0 * (g3 * max_e * max_z + delta_e * max_z + delta_z * max_e) * std::fabs(inv_det);
+    return double(out.t) > delta_t;
 }
 
 /// Moller-Trumbore ray-triangle test (1997), two-sided; not watertight (an accuracy knob).

@@ -18,7 +18,9 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kPi = 3.14159265358979323846f;
 
 /// Component of a vector by axis index 0..2.
-inline float axis(const Vec3f& v, int a) { return v[a]; }
+inline float axis(const Vec3f& v, int a) {
+    return v[a];
+}
 
 /// Index of the component with the largest absolute value (first one on ties).
 inline int max_abs_axis(const Vec3f& v) {
@@ -32,7 +34,11 @@ inline bool is_finite(const Vec3f& v) {
 }
 
 /// Next float towards +inf / -inf (for conservative bounds).
-inline float next_up(float x) { return std::nextafter(x, kInf); }
-inline float next_down(float x) { return std::nextafter(x, -kInf); }
+inline float next_up(float x) {
+    return std::nextafter(x, kInf);
+}
+inline float next_down(float x) {
+    return std::nextafter(x, -kInf);
+}
 
 } // namespace accelbench

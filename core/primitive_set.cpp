@@ -6,9 +6,12 @@ namespace accelbench {
 
 const char* prim_kind_name(PrimKind kind) {
     switch (kind) {
-    case PrimKind::Triangle: return "triangle";
-    case PrimKind::Sphere: return "sphere";
-    case PrimKind::Cone: return "cone";
+    case PrimKind::Triangle:
+        return "triangle";
+    case PrimKind::Sphere:
+        return "sphere";
+    case PrimKind::Cone:
+        return "cone";
     }
     return "?";
 }
@@ -44,8 +47,8 @@ uint32_t PrimitiveSet::add_sphere(const Vec3f& center, float radius, uint32_t ma
     // Round outwards so the box contains every float point of the surface.
     b.lo = Vec3f(next_down(center.x - radius), next_down(center.y - radius),
                  next_down(center.z - radius));
-    b.hi = Vec3f(next_up(center.x + radius), next_up(center.y + radius),
-                 next_up(center.z + radius));
+    b.hi =
+        Vec3f(next_up(center.x + radius), next_up(center.y + radius), next_up(center.z + radius));
     m_spheres.push_back({center, radius});
     return push(PrimKind::Sphere, uint32_t(m_spheres.size() - 1), b, material);
 }
@@ -65,9 +68,12 @@ uint32_t PrimitiveSet::add_cone(const Vec3f& base, float base_radius, const Vec3
 
 size_t PrimitiveSet::count(PrimKind k) const {
     switch (k) {
-    case PrimKind::Triangle: return m_triangles.size();
-    case PrimKind::Sphere: return m_spheres.size();
-    case PrimKind::Cone: return m_cones.size();
+    case PrimKind::Triangle:
+        return m_triangles.size();
+    case PrimKind::Sphere:
+        return m_spheres.size();
+    case PrimKind::Cone:
+        return m_cones.size();
     }
     return 0;
 }
@@ -75,6 +81,8 @@ size_t PrimitiveSet::count(PrimKind k) const {
 SurfacePoint PrimitiveSet::surface(const Ray& ray, const Hit& hit) const {
     SurfacePoint sp;
     sp.position = ray.origin + hit.t * ray.direction;
+    // o + t d: t carries the kernel's rounding (a few ulp), the product and sum one each.
+    sp.position_error = gamma_bound(6) * (glm::abs(ray.origin) + glm::abs(hit.t * ray.direction));
     sp.material = m_material[hit.prim];
     const uint32_t j = m_local[hit.prim];
     switch (m_kind[hit.prim]) {
@@ -82,6 +90,9 @@ SurfacePoint PrimitiveSet::surface(const Ray& ray, const Hit& hit) const {
         const TriangleData& t = m_triangles[j];
         const float w = 1.0f - hit.u - hit.v;
         sp.position = w * t.v0 + hit.u * t.v1 + hit.v * t.v2;
+        // Barycentric interpolation (pbrt-v3 sec. 3.9.4): gamma(7) of the weighted magnitudes.
+        sp.position_error =
+            gamma_bound(7) * (glm::abs(w * t.v0) + glm::abs(hit.u * t.v1) + glm::abs(hit.v * t.v2));
         sp.geometric_normal = glm::normalize(glm::cross(t.v1 - t.v0, t.v2 - t.v0));
         sp.shading_normal = sp.geometric_normal;
         if (m_triangle_normals[j] >= 0) {

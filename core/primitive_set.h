@@ -36,8 +36,9 @@ struct ConeData {
 /// Local surface description at a hit, for shading.
 struct SurfacePoint {
     Vec3f position;
-    Vec3f geometric_normal; ///< unit length, not flipped towards the ray
-    Vec3f shading_normal;   ///< unit length, interpolated vertex normal where given
+    Vec3f position_error{0.0f}; ///< per-component bound on |computed - exact position|
+    Vec3f geometric_normal;     ///< unit length, not flipped towards the ray
+    Vec3f shading_normal;       ///< unit length, interpolated vertex normal where given
     uint32_t material = 0;
 };
 
@@ -110,7 +111,8 @@ private:
                 return intersect_triangle_watertight(r, t.v0, t.v1, t.v2, k);
             case TriangleTest::MollerTrumbore:
                 return intersect_triangle_moller(r, t.v0, t.v1, t.v2, k);
-            case TriangleTest::Double: return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
+            case TriangleTest::Double:
+                return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
             }
             return false;
         }

@@ -28,7 +28,8 @@ Camera frame_bounds(const Bounds3f& b, int width, int height) {
     cam.fov_deg = 40.0f;
     const Vec3f c = b.center();
     const float radius = 0.5f * glm::length(b.extent());
-    const float dist = (radius > 0.0f ? radius : 1.0f) / std::sin(0.5f * cam.fov_deg * kPi / 180.0f);
+    const float dist =
+        (radius > 0.0f ? radius : 1.0f) / std::sin(0.5f * cam.fov_deg * kPi / 180.0f);
     const Vec3f dir = glm::normalize(Vec3f(0.35f, 0.3f, 1.0f));
     cam.at = c;
     cam.from = c + dist * dir;

@@ -58,7 +58,7 @@ struct SceneCounts {
 };
 
 struct RenderSettings {
-    int max_depth = 5; ///< maximum ray-tree depth (SPD convention)
+    int max_depth = 5; ///< maximum ray-tree depth, primary rays being level 1 (SPD convention)
     int spp = 1;       ///< samples per pixel
     uint64_t seed = 1;
 };

@@ -3,18 +3,22 @@
 add_library(accelbench_catch_main STATIC catch_main.cpp)
 target_link_libraries(accelbench_catch_main PUBLIC Catch2::Catch2)
 
+file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(accelbench_test_support STATIC ${support_sources})
+target_include_directories(accelbench_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(accelbench_test_support PUBLIC accelbench_accel_api Catch2::Catch2)
+target_compile_definitions(accelbench_test_support PUBLIC
+  ACCELBENCH_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  ACCELBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ACCELBENCH_CLI="$<TARGET_FILE:accelbench>")
+
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src IN LISTS test_sources)
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE accelbench_catch_main accelbench_accelerators
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE accelbench_catch_main accelbench_test_support accelbench_accelerators
                         accelbench_loaders accelbench_integrators accelbench_scene_generators
                         TBB::tbb)
-  target_compile_definitions(${name} PRIVATE
-    ACCELBENCH_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    ACCELBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    ACCELBENCH_CLI="$<TARGET_FILE:accelbench>")
   add_dependencies(${name} accelbench)
   set(label unit)
   if(name MATCHES "hard_cases")
@@ -25,3 +29,6 @@ foreach(src IN LISTS test_sources)
   add_test(NAME ${name} COMMAND ${name} --order rand --rng-seed 12345)
   set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 900)
 endforeach()
+
+# The report generator (Python) and its test.
+add_subdirectory(report)

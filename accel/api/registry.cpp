@@ -72,8 +72,7 @@ Registry& Registry::instance() {
 }
 
 void Registry::add(AcceleratorEntry entry) {
-    if (find(entry.name))
-        throw InvariantError("accelerator '" + entry.name + "' registered twice");
+    if (find(entry.name)) throw InvariantError("accelerator '" + entry.name + "' registered twice");
     m_entries.push_back(std::move(entry));
 }
 
@@ -87,8 +86,9 @@ std::vector<const AcceleratorEntry*> Registry::entries(bool include_test_only) c
     std::vector<const AcceleratorEntry*> out;
     for (const auto& e : m_entries)
         if (include_test_only || !e.test_only) out.push_back(&e);
-    std::sort(out.begin(), out.end(),
-              [](const AcceleratorEntry* a, const AcceleratorEntry* b) { return a->name < b->name; });
+    std::sort(out.begin(), out.end(), [](const AcceleratorEntry* a, const AcceleratorEntry* b) {
+        return a->name < b->name;
+    });
     return out;
 }
 

@@ -103,11 +103,11 @@ struct Registrar {
 ///   ACCELBENCH_REGISTER_ACCELERATOR(BvhAccel, "bvh", "SAH BVH", kCapTriangles,
 ///                                   {{"leaf_size", "4", "max primitives per leaf"}})
 #define ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, baseline, test_only, ...)       \
-    static ::accelbench::Registrar ACCELBENCH_CONCAT(accelbench_registrar_, __LINE__)(             \
-        ::accelbench::AcceleratorEntry{                                                            \
-            name, doc, std::vector<::accelbench::ParamSpec> __VA_ARGS__, caps, baseline,           \
-            test_only, [](const ::accelbench::Params& p) -> std::unique_ptr<::accelbench::Accelerator> { \
-                return std::make_unique<Class>(p);                                                 \
-            }})
+    static ::accelbench::Registrar ACCELBENCH_CONCAT(accelbench_registrar_,                        \
+                                                     __LINE__)(::accelbench::AcceleratorEntry{     \
+        name, doc, std::vector<::accelbench::ParamSpec> __VA_ARGS__, caps, baseline, test_only,    \
+        [](const ::accelbench::Params& p) -> std::unique_ptr<::accelbench::Accelerator> {          \
+            return std::make_unique<Class>(p);                                                     \
+        }})
 #define ACCELBENCH_REGISTER_ACCELERATOR(Class, name, doc, caps, ...)                               \
     ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, false, false, __VA_ARGS__)

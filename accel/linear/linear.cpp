@@ -19,7 +19,8 @@ public:
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
-        return stats ? intersect_impl<true>(ray, hit, stats) : intersect_impl<false>(ray, hit, stats);
+        return stats ? intersect_impl<true>(ray, hit, stats)
+                     : intersect_impl<false>(ray, hit, stats);
     }
 
     bool occluded(const Ray& ray, TraversalStats* stats) const override {

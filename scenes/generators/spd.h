@@ -10,6 +10,9 @@ namespace accelbench {
 std::vector<std::string> spd_names();
 /// The standard size factor of a generator (balls 4, gears 4, mount 6, ...).
 int spd_standard_size(const std::string& name);
+/// Largest size factor generate_spd_nff() accepts for `name` (keeps the output to a few
+/// million primitives). Throws UsageError for an unknown name.
+int spd_max_size(const std::string& name);
 /// NFF text of generator `name` at size factor `size`, as the original programs write it.
 /// Throws UsageError for an unknown name or a size outside the generator's range.
 std::string generate_spd_nff(const std::string& name, int size);

@@ -1,0 +1,1 @@
+accelbench_add_accelerator(NAME bounding_volumes SOURCES bounding_volumes.cpp)

@@ -1,0 +1,1 @@
+accelbench_add_accelerator(NAME bsp SOURCES bsp.cpp)

@@ -1,0 +1,291 @@
+/// BVH builders: binned SAH (Wald 2007), full-sweep SAH (MacDonald & Booth 1990), object median.
+#include "accel/bvh/bvh_tree.h"
+
+#include "core/errors.h"
+
+#include <algorithm>
+
+namespace accelbench::bvh {
+namespace {
+
+/// Surface area in double: float overflows for coordinates beyond about 1e19.
+double area(const Bounds3f& b) {
+    if (b.empty()) return 0.0;
+    const Vec3d e = Vec3d(b.hi) - Vec3d(b.lo);
+    return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
+}
+
+/// A range of the reference array waiting to become the subtree of `node`.
+struct Task {
+    uint32_t node, begin, end, depth;
+};
+
+/// Outcome of split selection: a leaf, or a split of [begin, end) at `mid` (both sides
+/// non-empty) after the range has been reordered.
+struct Split {
+    bool leaf = true;
+    uint32_t mid = 0;
+    int axis = 0;
+};
+
+/// One primitive reference: its box and index, moved (not pointed to) by the partitions so
+/// that every pass over a node's range reads memory sequentially.
+struct Ref {
+    Vec3f lo;
+    uint32_t prim;
+    Vec3f hi;
+    float centroid_pad = 0.0f; ///< keeps Ref at 32 bytes
+
+    Vec3f centroid() const { return 0.5f * (lo + hi); }
+};
+
+class TreeBuilder {
+public:
+    TreeBuilder(const PrimitiveSet& prims, const BuildOptions& options) : m_options(options) {
+        m_refs.resize(prims.size());
+        for (uint32_t i = 0; i < prims.size(); ++i)
+            m_refs[i] = Ref{prims.bounds(i).lo, i, prims.bounds(i).hi};
+        if (options.builder == Builder::SahBinned) {
+            m_bin_bounds.resize(3 * size_t(options.bins));
+            m_bin_counts.resize(3 * size_t(options.bins));
+            m_right_area.resize(size_t(options.bins));
+        }
+    }
+
+    Tree run() {
+        Tree tree;
+        const uint32_t n = uint32_t(m_refs.size());
+        if (n == 0) return tree;
+        tree.nodes.reserve(2 * size_t(n) - 1);
+        tree.nodes.emplace_back();
+        std::vector<Task> tasks{{0, 0, n, 0}};
+        while (!tasks.empty()) {
+            const Task task = tasks.back();
+            tasks.pop_back();
+            Bounds3f box, centroid_box;
+            for (uint32_t k = task.begin; k < task.end; ++k) {
+                box.lo = glm::min(box.lo, m_refs[k].lo);
+                box.hi = glm::max(box.hi, m_refs[k].hi);
+                centroid_box.extend(m_refs[k].centroid());
+            }
+            tree.nodes[task.node].bounds = box;
+            const Split split = choose(task, box, centroid_box);
+            if (split.leaf) {
+                tree.nodes[task.node].index = task.begin;
+                tree.nodes[task.node].count_axis = (task.end - task.begin) << 2;
+                ++tree.leaves;
+                tree.depth = std::max(tree.depth, task.depth);
+                continue;
+            }
+            const uint32_t child = uint32_t(tree.nodes.size());
+            tree.nodes.emplace_back();
+            tree.nodes.emplace_back();
+            tree.nodes[task.node].index = child;
+            tree.nodes[task.node].count_axis = uint32_t(split.axis);
+            // Right pushed first so the left subtree is built (and laid out) first.
+            tasks.push_back({child + 1, split.mid, task.end, task.depth + 1});
+            tasks.push_back({child, task.begin, split.mid, task.depth + 1});
+        }
+        ACCELBENCH_CHECK_OP(tree.depth, <, kStackSize);
+        tree.indices.resize(n);
+        for (uint32_t k = 0; k < n; ++k) tree.indices[k] = m_refs[k].prim;
+        return tree;
+    }
+
+private:
+    using RefIt = std::vector<Ref>::iterator;
+    RefIt at(uint32_t k) { return m_refs.begin() + k; }
+
+    Split choose(const Task& task, const Bounds3f& box, const Bounds3f& centroid_box) {
+        const uint32_t n = task.end - task.begin;
+        if (n <= 1) return {};
+        const bool must_split = n > m_options.leaf_size;
+        // Past the depth bound, or with all centroids equal, only a split by count is possible.
+        const Vec3f extent = centroid_box.extent();
+        const bool point_like = !(extent.x > 0.0f || extent.y > 0.0f || extent.z > 0.0f);
+        if (task.depth >= kMaxSplitDepth || point_like)
+            return must_split ? split_by_index(task, centroid_box) : Split{};
+        switch (m_options.builder) {
+        case Builder::Median:
+            return must_split ? split_median(task, centroid_box) : Split{};
+        case Builder::SahBinned:
+            return split_binned(task, box, centroid_box, must_split);
+        case Builder::SahSweep:
+            return split_sweep(task, box, centroid_box, must_split);
+        }
+        return {};
+    }
+
+    /// Halve the range as it stands: always possible, always shrinks both sides.
+    static Split split_by_index(const Task& task, const Bounds3f& centroid_box) {
+        return {false, task.begin + (task.end - task.begin) / 2, centroid_box.longest_axis()};
+    }
+
+    /// Strict weak order on centroids along `axis`, ties broken by index (deterministic).
+    static auto centroid_less(int axis) {
+        return [axis](const Ref& a, const Ref& b) {
+            const float ca = a.lo[axis] + a.hi[axis], cb = b.lo[axis] + b.hi[axis];
+            return ca < cb || (ca == cb && a.prim < b.prim);
+        };
+    }
+
+    Split split_median(const Task& task, const Bounds3f& centroid_box) {
+        const int axis = centroid_box.longest_axis();
+        const uint32_t mid = task.begin + (task.end - task.begin) / 2;
+        std::nth_element(at(task.begin), at(mid), at(task.end), centroid_less(axis));
+        return {false, mid, axis};
+    }
+
+    /// SAH decision shared by both SAH builders. `best_sum` is min over candidate splits of
+    /// A_L * N_L + A_R * N_R (infinite when no candidate exists).
+    bool prefer_leaf(uint32_t n, double parent_area, double best_sum, bool must_split) const {
+        if (must_split) return false;
+        if (!(best_sum < std::numeric_limits<double>::infinity())) return true;
+        // A zero-area node gives the SAH nothing to weigh: keep it whole.
+        if (!(parent_area > 0.0)) return true;
+        const double split_cost =
+            m_options.traversal_cost + m_options.intersection_cost * best_sum / parent_area;
+        return split_cost >= m_options.intersection_cost * double(n);
+    }
+
+    Split split_binned(const Task& task, const Bounds3f& box, const Bounds3f& centroid_box,
+                       bool must_split) {
+        const int bins = m_options.bins;
+        const uint32_t n = task.end - task.begin;
+        // Slightly under K / extent so the largest centroid lands in bin K-1 (Wald 2007); an
+        // axis with zero extent is not binned.
+        float scale[3];
+        bool active[3];
+        for (int axis = 0; axis < 3; ++axis) {
+            const float extent = centroid_box.hi[axis] - centroid_box.lo[axis];
+            active[axis] = extent > 0.0f;
+            scale[axis] = active[axis] ? float(bins) * (1.0f - 1e-6f) / extent : 0.0f;
+        }
+        std::fill(m_bin_bounds.begin(), m_bin_bounds.end(), Bounds3f{});
+        std::fill(m_bin_counts.begin(), m_bin_counts.end(), 0u);
+        // One pass bins every axis at once.
+        for (uint32_t k = task.begin; k < task.end; ++k) {
+            const Ref& ref = m_refs[k];
+            const Vec3f c = ref.centroid();
+            for (int axis = 0; axis < 3; ++axis) {
+                const size_t slot =
+                    size_t(axis * bins + bin_of(c[axis], centroid_box.lo[axis], scale[axis]));
+                Bounds3f& b = m_bin_bounds[slot];
+                b.lo = glm::min(b.lo, ref.lo);
+                b.hi = glm::max(b.hi, ref.hi);
+                ++m_bin_counts[slot];
+            }
+        }
+        double best_sum = std::numeric_limits<double>::infinity();
+        int best_axis = -1, best_bin = -1;
+        for (int axis = 0; axis < 3; ++axis) {
+            if (!active[axis]) continue;
+            const Bounds3f* bin_bounds = &m_bin_bounds[size_t(axis * bins)];
+            const uint32_t* bin_counts = &m_bin_counts[size_t(axis * bins)];
+            Bounds3f right;
+            for (int b = bins - 1; b > 0; --b) {
+                right.extend(bin_bounds[b]);
+                m_right_area[size_t(b)] = area(right);
+            }
+            Bounds3f left;
+            uint32_t left_count = 0;
+            for (int b = 0; b < bins - 1; ++b) {
+                left.extend(bin_bounds[b]);
+                left_count += bin_counts[b];
+                if (left_count == 0 || left_count == n) continue;
+                const double sum =
+                    area(left) * left_count + m_right_area[size_t(b + 1)] * (n - left_count);
+                if (sum < best_sum) {
+                    best_sum = sum;
+                    best_axis = axis;
+                    best_bin = b;
+                }
+            }
+        }
+        if (prefer_leaf(n, area(box), best_sum, must_split)) return {};
+        if (best_axis < 0) return split_by_index(task, centroid_box);
+        const float lo = centroid_box.lo[best_axis], s = scale[best_axis];
+        const auto mid = std::partition(at(task.begin), at(task.end), [&](const Ref& ref) {
+            return bin_of(ref.centroid()[best_axis], lo, s) <= best_bin;
+        });
+        return {false, uint32_t(mid - m_refs.begin()), best_axis};
+    }
+
+    /// Bin of centroid coordinate `c`; the same expression in binning and partitioning keeps
+    /// the two consistent. NaN (0 * inf for a tiny extent) goes to bin 0, overflow to the last.
+    int bin_of(float c, float lo, float scale) const {
+        const float x = (c - lo) * scale;
+        if (!(x >= 0.0f)) return 0;
+        return x < float(m_options.bins) ? std::min(int(x), m_options.bins - 1)
+                                         : m_options.bins - 1;
+    }
+
+    Split split_sweep(const Task& task, const Bounds3f& box, const Bounds3f& centroid_box,
+                      bool must_split) {
+        const uint32_t n = task.end - task.begin;
+        double best_sum = std::numeric_limits<double>::infinity();
+        int best_axis = -1;
+        int sorted_axis = -1;
+        uint32_t best_left = 0;
+        m_right_area.resize(n);
+        for (int axis = 0; axis < 3; ++axis) {
+            if (!(centroid_box.hi[axis] > centroid_box.lo[axis])) continue;
+            std::sort(at(task.begin), at(task.end), centroid_less(axis));
+            sorted_axis = axis;
+            Bounds3f right;
+            for (uint32_t k = n - 1; k > 0; --k) {
+                const Ref& ref = m_refs[task.begin + k];
+                right.lo = glm::min(right.lo, ref.lo);
+                right.hi = glm::max(right.hi, ref.hi);
+                m_right_area[k] = area(right);
+            }
+            Bounds3f left;
+            for (uint32_t k = 1; k < n; ++k) { // k primitives on the left
+                const Ref& ref = m_refs[task.begin + k - 1];
+                left.lo = glm::min(left.lo, ref.lo);
+                left.hi = glm::max(left.hi, ref.hi);
+                const double sum = area(left) * k + m_right_area[k] * (n - k);
+                if (sum < best_sum) {
+                    best_sum = sum;
+                    best_axis = axis;
+                    best_left = k;
+                }
+            }
+        }
+        if (prefer_leaf(n, area(box), best_sum, must_split)) return {};
+        if (best_axis < 0) return split_by_index(task, centroid_box);
+        // The order is total, so re-sorting reproduces the best axis' sweep order.
+        if (best_axis != sorted_axis)
+            std::sort(at(task.begin), at(task.end), centroid_less(best_axis));
+        return {false, task.begin + best_left, best_axis};
+    }
+
+    BuildOptions m_options;
+    std::vector<Ref> m_refs;
+    // Scratch reused across nodes.
+    std::vector<Bounds3f> m_bin_bounds; ///< bins of axis a at [a * bins, (a + 1) * bins)
+    std::vector<uint32_t> m_bin_counts;
+    std::vector<double> m_right_area;
+};
+
+} // namespace
+
+Tree build_tree(const PrimitiveSet& prims, const BuildOptions& options) {
+    ACCELBENCH_CHECK_OP(options.leaf_size, >=, 1u);
+    ACCELBENCH_CHECK_OP(options.bins, >=, 2);
+    return TreeBuilder(prims, options).run();
+}
+
+double sah_cost(const Tree& tree, double traversal_cost, double intersection_cost) {
+    if (tree.nodes.empty()) return 0.0;
+    const double root_area = area(tree.nodes[0].bounds);
+    double cost = 0.0;
+    for (const Node& node : tree.nodes) {
+        // In a zero-area scene every box has zero area: weigh every node by 1 instead.
+        const double weight = root_area > 0.0 ? area(node.bounds) / root_area : 1.0;
+        cost += weight * (node.is_leaf() ? intersection_cost * node.count() : traversal_cost);
+    }
+    return cost;
+}
+
+} // namespace accelbench::bvh

@@ -1,0 +1,442 @@
+/// `embree`: Intel Embree 3 as an external baseline (Wald et al., "Embree: A Kernel Framework
+/// for Efficient CPU Ray Tracing", SIGGRAPH 2014). Compared with tolerance, never bit for bit.
+#include "accel/api/registry.h"
+#include "core/errors.h"
+
+#include <embree3/rtcore.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace accelbench {
+namespace {
+
+/// Debian's Embree is built with internal assertions: an origin or direction component beyond
+/// FLT_LARGE (about 1.844e18) aborts the process. Rays beyond this bound miss in the adapter.
+constexpr float kEmbreeComponentLimit = 1e18f;
+
+bool within_embree_limits(const Vec3f& v) {
+    return std::fabs(v.x) <= kEmbreeComponentLimit && std::fabs(v.y) <= kEmbreeComponentLimit &&
+           std::fabs(v.z) <= kEmbreeComponentLimit;
+}
+
+/// The "ISA" and "Targets" lines Embree prints with verbose=1, captured once per process from a
+/// throw-away device (Embree writes them to std::cout; we redirect it briefly).
+const std::string& embree_isa_report() {
+    static std::once_flag once;
+    static std::string report;
+    std::call_once(once, [] {
+        std::ostringstream captured;
+        std::streambuf* old = std::cout.rdbuf(captured.rdbuf());
+        RTCDevice probe = rtcNewDevice("threads=1,verbose=1");
+        if (probe) rtcReleaseDevice(probe);
+        std::cout.rdbuf(old);
+        std::string supported, compiled, tasking;
+        std::istringstream lines(captured.str());
+        std::string line;
+        while (std::getline(lines, line)) {
+            const auto trim = [](std::string s) {
+                s.erase(0, s.find_first_not_of(" \t"));
+                s.erase(s.find_last_not_of(" \t") + 1);
+                return s;
+            };
+            if (line.find("(supported)") != std::string::npos) {
+                supported = trim(line.substr(line.find(':') + 1));
+                supported = trim(supported.substr(0, supported.find("(supported)")));
+            } else if (line.find("(compile time enabled)") != std::string::npos) {
+                compiled = trim(line.substr(0, line.find("(compile time enabled)")));
+            } else if (line.find("Tasking") != std::string::npos) {
+                tasking = trim(line.substr(line.find(':') + 1));
+            }
+        }
+        // Embree dispatches to the best ISA that is both compiled in and supported by the CPU.
+        std::string selected = "unknown";
+        std::istringstream tokens(compiled);
+        std::string token;
+        while (tokens >> token)
+            if ((" " + supported + " ").find(" " + token + " ") != std::string::npos)
+                selected = token;
+        report = "isa=" + selected + "; compiled isas: " + compiled +
+                 "; cpu targets: " + supported + "; tasking: " + tasking;
+    });
+    return report;
+}
+
+/// RTCIntersectContext extended with what our user-geometry callbacks need (Embree passes the
+/// context pointer through unchanged, the documented way to attach per-ray data).
+struct CallContext {
+    RTCIntersectContext base; ///< must stay the first member
+    const PreparedRay* ray;   ///< the original ray, so user primitives see exactly our floats
+    TraversalStats* stats;    ///< may be null
+};
+
+class EmbreeAccel final : public Accelerator {
+public:
+    explicit EmbreeAccel(const Params& p)
+        : m_quality_name(p.choice("quality", {"low", "medium", "high"})),
+          m_robust(p.boolean("robust")), m_threads(int(p.integer("threads", 1, 1024))),
+          m_native_spheres(p.choice("spheres", {"native", "user"}) == "native") {
+        m_quality = m_quality_name == "low"    ? RTC_BUILD_QUALITY_LOW
+                    : m_quality_name == "high" ? RTC_BUILD_QUALITY_HIGH
+                                               : RTC_BUILD_QUALITY_MEDIUM;
+        const std::string config = "threads=" + std::to_string(m_threads);
+        m_device = rtcNewDevice(config.c_str());
+        if (!m_device)
+            throw Error("embree: rtcNewDevice(\"" + config + "\") failed (error " +
+                        std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+        rtcSetDeviceErrorFunction(m_device, &EmbreeAccel::on_error, this);
+        rtcSetDeviceMemoryMonitorFunction(m_device, &EmbreeAccel::on_memory, this);
+    }
+
+    ~EmbreeAccel() override {
+        if (m_scene) rtcReleaseScene(m_scene);
+        rtcReleaseDevice(m_device);
+    }
+
+    EmbreeAccel(const EmbreeAccel&) = delete;
+    EmbreeAccel& operator=(const EmbreeAccel&) = delete;
+
+    void build(const PrimitiveSet& prims) override {
+        const auto start = std::chrono::steady_clock::now();
+        if (m_scene) rtcReleaseScene(m_scene);
+        m_scene = nullptr;
+        m_prims = &prims;
+        m_last_error.clear();
+        m_geom_kind.clear();
+        m_tri_map.clear();
+        m_sphere_map.clear();
+        m_user_map.clear();
+        m_vertices.clear();
+        m_indices.clear();
+        m_sphere_points.clear();
+        const int64_t bytes_before = m_live_bytes.load();
+        m_peak_bytes = bytes_before;
+
+        m_scene = rtcNewScene(m_device);
+        rtcSetSceneFlags(m_scene, m_robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
+        rtcSetSceneBuildQuality(m_scene, m_quality);
+
+        const uint32_t n = uint32_t(prims.size());
+        for (uint32_t i = 0; i < n; ++i) {
+            switch (prims.kind(i)) {
+            case PrimKind::Triangle:
+                m_tri_map.push_back(i);
+                break;
+            case PrimKind::Sphere:
+                (m_native_spheres ? m_sphere_map : m_user_map).push_back(i);
+                break;
+            case PrimKind::Cone:
+                m_user_map.push_back(i);
+                break; // no native cone in Embree 3
+            }
+        }
+        if (!m_tri_map.empty()) attach_triangles(prims);
+        if (!m_sphere_map.empty()) attach_native_spheres(prims);
+        if (!m_user_map.empty()) attach_user_geometry();
+        rtcCommitScene(m_scene);
+        check_error("rtcCommitScene");
+
+        m_bounds = prims.total_bounds();
+        m_build_seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        // Embree's own allocations (BVH, primitive blocks) by the memory monitor, plus the
+        // shared buffers we own and Embree reads in place.
+        m_embree_bytes = uint64_t(std::max<int64_t>(0, m_live_bytes.load() - bytes_before));
+        m_embree_peak_bytes = uint64_t(std::max<int64_t>(0, m_peak_bytes.load() - bytes_before));
+        m_shared_bytes = m_vertices.capacity() * sizeof(float) +
+                         m_indices.capacity() * sizeof(uint32_t) +
+                         m_sphere_points.capacity() * sizeof(float) +
+                         (m_tri_map.capacity() + m_sphere_map.capacity() + m_user_map.capacity()) *
+                             sizeof(uint32_t);
+    }
+
+    bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
+        const PreparedRay r(ray);
+        if (!r.valid || !m_scene || !accepted(r.ray)) return false;
+        CallContext ctx;
+        rtcInitIntersectContext(&ctx.base);
+        ctx.ray = &r;
+        ctx.stats = stats;
+        RTCRayHit rh;
+        fill(r.ray, rh.ray);
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.u = rh.hit.v = 0.0f;
+        rtcIntersect1(m_scene, &ctx.base, &rh);
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+        // Policy: a distance that is not a finite float inside [tmin, tmax] is no hit. Embree
+        // reports NaN for directions like (0,0,1e-45) whose hit distance overflows float;
+        // linear misses those too (its t would be +inf).
+        const float t = rh.ray.tfar;
+        if (!(std::isfinite(t) && t >= r.ray.tmin && t <= r.ray.tmax)) return false;
+        const uint32_t prim = to_prim(rh.hit.geomID, rh.hit.primID);
+        // The caller's hit competes under the tie rule, as with PrimitiveSet::intersect.
+        if (prim == kNoPrimitive || !closer(t, prim, hit)) return false;
+        hit.t = t;
+        hit.prim = prim;
+        if (m_geom_kind[rh.hit.geomID] == GeomKind::NativeSpheres) {
+            hit.u = hit.v = 0.0f; // our sphere convention; Embree's point u,v mean nothing here
+        } else {
+            hit.u = rh.hit.u; // Embree's u,v are the weights of v1 and v2, like ours
+            hit.v = rh.hit.v;
+        }
+        ray.tmax = t;
+        return true;
+    }
+
+    bool occluded(const Ray& ray, TraversalStats* stats) const override {
+        const PreparedRay r(ray);
+        if (!r.valid || !m_scene || !accepted(r.ray)) return false;
+        CallContext ctx;
+        rtcInitIntersectContext(&ctx.base);
+        ctx.ray = &r;
+        ctx.stats = stats;
+        RTCRay er;
+        fill(r.ray, er);
+        rtcOccluded1(m_scene, &ctx.base, &er);
+        return er.tfar == -kInf; // Embree marks an occluded ray with tfar = -inf
+    }
+
+    Bounds3f bounds() const override { return m_bounds; }
+
+    AccelInfo info() const override {
+        AccelInfo info;
+        info.bytes = m_embree_bytes + m_shared_bytes;
+        info.build_seconds = m_build_seconds;
+        info.extra["embree_bytes"] = double(m_embree_bytes);
+        info.extra["embree_peak_build_bytes"] = double(m_embree_peak_bytes);
+        info.extra["shared_buffer_bytes"] = double(m_shared_bytes);
+        info.extra["threads"] = double(m_threads);
+        info.extra["user_geometry_prims"] = double(m_user_map.size());
+        std::ostringstream d;
+        d << "embree " << RTC_VERSION_STRING << "; " << embree_isa_report()
+          << "; triangle intersector: "
+          << (m_robust ? "robust (Pluecker, watertight)" : "default (Moeller-Trumbore)")
+          << "; quality=" << m_quality_name
+          << "; spheres=" << (m_native_spheres ? "native" : "user") << "; cones=user";
+        info.details = d.str();
+        return info;
+    }
+
+    bool exact() const override { return false; }
+
+private:
+    enum class GeomKind : uint8_t { Triangles, NativeSpheres, User };
+
+    /// Rays Embree may see: valid ones (checked by the caller) within its component limit.
+    static bool accepted(const Ray& r) {
+        return within_embree_limits(r.origin) && within_embree_limits(r.direction);
+    }
+
+    static void fill(const Ray& r, RTCRay& out) {
+        out.org_x = r.origin.x;
+        out.org_y = r.origin.y;
+        out.org_z = r.origin.z;
+        out.dir_x = r.direction.x;
+        out.dir_y = r.direction.y;
+        out.dir_z = r.direction.z;
+        out.tnear = r.tmin;
+        // Policy for tiny directions: a hit needs a finite float distance. An infinite tmax
+        // goes in as FLT_MAX, so a ray like d=(0,0,1e-45), whose distance overflows (Embree
+        // answered NaN, linear's t is +inf), misses in intersect and occluded alike.
+        out.tfar = std::min(r.tmax, std::numeric_limits<float>::max());
+        out.time = r.time;
+        out.mask = 0xffffffffu;
+        out.id = 0;
+        out.flags = 0;
+    }
+
+    uint32_t to_prim(unsigned geom, unsigned local) const {
+        if (geom >= m_geom_kind.size()) return kNoPrimitive;
+        const std::vector<uint32_t>& map = m_geom_kind[geom] == GeomKind::Triangles ? m_tri_map
+                                           : m_geom_kind[geom] == GeomKind::NativeSpheres
+                                               ? m_sphere_map
+                                               : m_user_map;
+        return local < map.size() ? map[local] : kNoPrimitive;
+    }
+
+    void attach(RTCGeometry g, GeomKind kind, const char* what) {
+        rtcSetGeometryBuildQuality(g, m_quality);
+        rtcCommitGeometry(g);
+        const unsigned id = rtcAttachGeometry(m_scene, g);
+        rtcReleaseGeometry(g);
+        check_error(what);
+        if (m_geom_kind.size() <= id) m_geom_kind.resize(id + 1, GeomKind::User);
+        m_geom_kind[id] = kind;
+    }
+
+    void attach_triangles(const PrimitiveSet& prims) {
+        const size_t count = m_tri_map.size();
+        // Three unshared vertices per triangle, in PrimitiveSet order; one float of padding
+        // because Embree reads the last vertex with a 16-byte load.
+        m_vertices.resize(count * 9 + 1, 0.0f);
+        m_indices.resize(count * 3);
+        for (size_t k = 0; k < count; ++k) {
+            const TriangleData& t = prims.triangle(m_tri_map[k]);
+            const Vec3f* v[3] = {&t.v0, &t.v1, &t.v2};
+            for (int c = 0; c < 3; ++c) {
+                for (int a = 0; a < 3; ++a)
+                    m_vertices[k * 9 + size_t(c) * 3 + size_t(a)] = (*v[c])[a];
+                m_indices[k * 3 + size_t(c)] = uint32_t(k * 3 + size_t(c));
+            }
+        }
+        RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                   m_vertices.data(), 0, 3 * sizeof(float), count * 3);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m_indices.data(),
+                                   0, 3 * sizeof(uint32_t), count);
+        attach(g, GeomKind::Triangles, "triangle geometry");
+    }
+
+    void attach_native_spheres(const PrimitiveSet& prims) {
+        const size_t count = m_sphere_map.size();
+        m_sphere_points.resize(count * 4);
+        for (size_t k = 0; k < count; ++k) {
+            const SphereData& s = prims.sphere(m_sphere_map[k]);
+            m_sphere_points[k * 4 + 0] = s.center.x;
+            m_sphere_points[k * 4 + 1] = s.center.y;
+            m_sphere_points[k * 4 + 2] = s.center.z;
+            m_sphere_points[k * 4 + 3] = std::fabs(s.radius); // a negative radius only flips N
+        }
+        RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                   m_sphere_points.data(), 0, 4 * sizeof(float), count);
+        attach(g, GeomKind::NativeSpheres, "sphere geometry");
+    }
+
+    /// Spheres (spheres=user) and cones as one user geometry whose callbacks run our own
+    /// PrimitiveSet kernels, so their t, u, v equal linear's bit for bit.
+    void attach_user_geometry() {
+        RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_USER);
+        rtcSetGeometryUserPrimitiveCount(g, unsigned(m_user_map.size()));
+        rtcSetGeometryUserData(g, this);
+        rtcSetGeometryBoundsFunction(g, &EmbreeAccel::user_bounds, this);
+        rtcSetGeometryIntersectFunction(g, &EmbreeAccel::user_intersect);
+        rtcSetGeometryOccludedFunction(g, &EmbreeAccel::user_occluded);
+        attach(g, GeomKind::User, "user geometry");
+    }
+
+    static void user_bounds(const RTCBoundsFunctionArguments* args) {
+        const auto* self = static_cast<const EmbreeAccel*>(args->geometryUserPtr);
+        const Bounds3f& b = self->m_prims->bounds(self->m_user_map[args->primID]);
+        args->bounds_o->lower_x = b.lo.x;
+        args->bounds_o->lower_y = b.lo.y;
+        args->bounds_o->lower_z = b.lo.z;
+        args->bounds_o->upper_x = b.hi.x;
+        args->bounds_o->upper_y = b.hi.y;
+        args->bounds_o->upper_z = b.hi.z;
+    }
+
+    static void user_intersect(const RTCIntersectFunctionNArguments* args) {
+        if (args->N != 1 || !args->valid[0]) return; // we only trace single rays
+        const auto* self = static_cast<const EmbreeAccel*>(args->geometryUserPtr);
+        const auto* ctx = reinterpret_cast<const CallContext*>(args->context);
+        RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, 1);
+        RTCHitN* hitn = RTCRayHitN_HitN(args->rayhit, 1);
+        if (ctx->stats) ++ctx->stats->intersection_tests;
+        // Our original ray with Embree's current far distance; the current hit (possibly a
+        // triangle found by Embree) competes under our tie rule.
+        PreparedRay r = *ctx->ray;
+        r.ray.tmax = RTCRayN_tfar(ray, 1, 0);
+        Hit current;
+        current.t = r.ray.tmax;
+        const unsigned geom = RTCHitN_geomID(hitn, 1, 0);
+        if (geom != RTC_INVALID_GEOMETRY_ID)
+            current.prim = self->to_prim(geom, RTCHitN_primID(hitn, 1, 0));
+        const uint32_t prim = self->m_user_map[args->primID];
+        if (!self->m_prims->intersect(prim, r, current)) return;
+        RTCRayN_tfar(ray, 1, 0) = current.t;
+        RTCHitN_u(hitn, 1, 0) = current.u;
+        RTCHitN_v(hitn, 1, 0) = current.v;
+        RTCHitN_Ng_x(hitn, 1, 0) = 0.0f; // shading normals come from PrimitiveSet::surface
+        RTCHitN_Ng_y(hitn, 1, 0) = 0.0f;
+        RTCHitN_Ng_z(hitn, 1, 0) = 1.0f;
+        RTCHitN_geomID(hitn, 1, 0) = args->geomID;
+        RTCHitN_primID(hitn, 1, 0) = args->primID;
+        RTCHitN_instID(hitn, 1, 0, 0) = args->context->instID[0];
+    }
+
+    static void user_occluded(const RTCOccludedFunctionNArguments* args) {
+        if (args->N != 1 || !args->valid[0]) return;
+        const auto* self = static_cast<const EmbreeAccel*>(args->geometryUserPtr);
+        const auto* ctx = reinterpret_cast<const CallContext*>(args->context);
+        if (ctx->stats) ++ctx->stats->intersection_tests;
+        PreparedRay r = *ctx->ray;
+        r.ray.tmax = RTCRayN_tfar(args->ray, 1, 0);
+        if (self->m_prims->occluded(self->m_user_map[args->primID], r))
+            RTCRayN_tfar(args->ray, 1, 0) = -kInf;
+    }
+
+    static void on_error(void* user, RTCError code, const char* message) {
+        auto* self = static_cast<EmbreeAccel*>(user);
+        std::lock_guard<std::mutex> lock(self->m_error_mutex);
+        if (self->m_last_error.empty())
+            self->m_last_error =
+                "error " + std::to_string(int(code)) + ": " + (message ? message : "(no message)");
+    }
+
+    static bool on_memory(void* user, ssize_t bytes, bool /*post*/) {
+        auto* self = static_cast<EmbreeAccel*>(user);
+        const int64_t now = self->m_live_bytes.fetch_add(int64_t(bytes)) + int64_t(bytes);
+        int64_t peak = self->m_peak_bytes.load();
+        while (now > peak && !self->m_peak_bytes.compare_exchange_weak(peak, now)) {
+        }
+        return true; // never refuse an allocation
+    }
+
+    void check_error(const char* what) {
+        std::string message;
+        {
+            std::lock_guard<std::mutex> lock(m_error_mutex);
+            message.swap(m_last_error);
+        }
+        if (!message.empty()) throw Error(std::string("embree: ") + what + " failed: " + message);
+    }
+
+    std::string m_quality_name;
+    RTCBuildQuality m_quality = RTC_BUILD_QUALITY_MEDIUM;
+    bool m_robust = false;
+    int m_threads = 1;
+    bool m_native_spheres = false;
+
+    RTCDevice m_device = nullptr;
+    RTCScene m_scene = nullptr;
+    const PrimitiveSet* m_prims = nullptr;
+    std::vector<GeomKind> m_geom_kind;  ///< by Embree geometry ID
+    std::vector<uint32_t> m_tri_map;    ///< triangle geometry primID -> PrimitiveSet index
+    std::vector<uint32_t> m_sphere_map; ///< native sphere primID -> PrimitiveSet index
+    std::vector<uint32_t> m_user_map;   ///< user geometry primID -> PrimitiveSet index
+    std::vector<float> m_vertices;      ///< shared vertex buffer (float3, padded)
+    std::vector<uint32_t> m_indices;    ///< shared index buffer (uint3)
+    std::vector<float> m_sphere_points; ///< shared float4 (centre, radius) buffer
+
+    std::mutex m_error_mutex;
+    std::string m_last_error;
+    std::atomic<int64_t> m_live_bytes{0};
+    std::atomic<int64_t> m_peak_bytes{0};
+    uint64_t m_embree_bytes = 0, m_embree_peak_bytes = 0, m_shared_bytes = 0;
+    Bounds3f m_bounds;
+    double m_build_seconds = 0.0;
+};
+
+} // namespace
+
+ACCELBENCH_REGISTER_ACCELERATOR_EX(
+    EmbreeAccel, "embree", "Intel Embree 3 BVH (external baseline, compared with tolerance)",
+    kCapTriangles | kCapSpheres | kCapCones, /*baseline=*/true, /*test_only=*/false,
+    {{"quality", "medium", "BVH build quality: low|medium|high (RTC_BUILD_QUALITY_*)"},
+     {"robust", "false", "RTC_SCENE_FLAG_ROBUST: watertight triangle test, no fast paths"},
+     {"threads", "1", "build threads (rtcNewDevice \"threads=N\"), 1..1024"},
+     {"spheres", "user",
+      "native (RTC_GEOMETRY_TYPE_SPHERE_POINT) or user (our own sphere kernel); cones are "
+      "always user geometry"}});
+
+} // namespace accelbench

@@ -1,0 +1,1 @@
+accelbench_add_accelerator(NAME kdtree SOURCES kdtree.cpp)

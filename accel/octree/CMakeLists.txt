@@ -1,0 +1,1 @@
+accelbench_add_accelerator(NAME octree SOURCES octree.cpp)

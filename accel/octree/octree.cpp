@@ -1,0 +1,325 @@
+/// `octree`: adaptive octree over a cube around the scene, front-to-back parametric traversal
+/// after Revelles, Urena & Lastra, "An efficient parametric algorithm for octree traversal"
+/// (WSCG 2000), with explicit mid-plane crossing times instead of mirrored directions so that
+/// zero direction components need no special octant. See README.md.
+#include "accel/api/registry.h"
+
+#include "core/errors.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+namespace accelbench {
+namespace {
+
+/// Relative slack on t for pruning and stopping (see accel/grid: same reasoning). Extra nodes
+/// cost time only; results never depend on it.
+constexpr float kSlack = 1.0f / 4096.0f;
+/// Insertion margin relative to the scene's size/magnitude (covers near-corner crossings whose
+/// computed order differs from the exact one).
+constexpr double kMarginScale = 1.0 / 262144.0; // 2^-18
+/// A split whose children hold more than this many references per parent reference is
+/// refused (duplicated or huge primitives: splitting only multiplies them).
+constexpr size_t kMaxRefGrowth = 4;
+constexpr uint32_t kInner = 0xffffffffu;
+
+/// Inner node: `first` is the index of its 8 consecutive children (bit a of the child index
+/// set = upper half on axis a). Leaf: `count` references starting at m_refs[first].
+struct Node {
+    uint32_t first = 0;
+    uint32_t count = 0; ///< kInner for inner nodes
+};
+
+/// The split point of a node box; the same expression in build and traversal (no overflow for
+/// huge coordinates).
+inline Vec3f split_point(const Bounds3f& b) {
+    return 0.5f * b.lo + 0.5f * b.hi;
+}
+
+inline Bounds3f child_box(const Bounds3f& b, const Vec3f& mid, int child) {
+    Bounds3f c;
+    for (int a = 0; a < 3; ++a) {
+        const bool upper = (child >> a) & 1;
+        c.lo[a] = upper ? mid[a] : b.lo[a];
+        c.hi[a] = upper ? b.hi[a] : mid[a];
+    }
+    return c;
+}
+
+/// Per-ray cache of tested primitive ids (on the stack; the accelerator stays const). Skipping
+/// a re-test never changes a result: tmax only shrinks between the two tests.
+struct Mailbox {
+    static constexpr uint32_t kSlots = 64;
+    uint32_t ids[kSlots];
+    Mailbox() { std::fill(ids, ids + kSlots, kNoPrimitive); }
+    bool seen(uint32_t prim) {
+        uint32_t& slot = ids[(prim * 2654435761u) >> 26];
+        if (slot == prim) return true;
+        slot = prim;
+        return false;
+    }
+};
+
+inline bool keep_walking(float t_exit, float tmax) {
+    return !(t_exit > tmax * (1.0f + kSlack));
+}
+
+double positive_real(const Params& p, const char* key) {
+    const double v = p.real(key, -1e300, 1e300);
+    if (!(v > 0.0))
+        throw UsageError(std::string("accelerator 'octree': parameter ") + key + "='" +
+                         p.text(key) + "' must be > 0");
+    return v;
+}
+
+class OctreeAccel final : public Accelerator {
+public:
+    explicit OctreeAccel(const Params& p) {
+        m_max_depth = uint32_t(p.integer("max_depth", 0, 32));
+        m_leaf_size = size_t(p.integer("leaf_size", 1, 1L << 24));
+        m_max_mb = positive_real(p, "max_mb");
+    }
+
+    void build(const PrimitiveSet& prims) override {
+        const auto start = std::chrono::steady_clock::now();
+        m_prims = &prims;
+        m_bounds = prims.total_bounds();
+        m_nodes.clear();
+        m_refs.clear();
+        m_depth = 0;
+        m_leaves = m_empty_leaves = 0;
+        if (prims.empty()) {
+            m_build_seconds = 0.0;
+            return;
+        }
+        // A cube around the bounds, never degenerate: flat scenes (zero extent on an axis)
+        // get the side of the longest axis on every axis.
+        const Vec3f ext = m_bounds.extent();
+        float magnitude = std::max({ext.x, ext.y, ext.z});
+        for (int a = 0; a < 3; ++a)
+            magnitude = std::max({magnitude, std::fabs(m_bounds.lo[a]), std::fabs(m_bounds.hi[a])});
+        float side = std::max({ext.x, ext.y, ext.z, magnitude * (1.0f / 1048576.0f)});
+        if (!(side > 0.0f)) side = 1.0f; // everything at the origin
+        const Vec3f center = m_bounds.center();
+        for (int a = 0; a < 3; ++a) {
+            m_root.lo[a] = std::min(m_bounds.lo[a], center[a] - 0.5f * side);
+            m_root.hi[a] = std::max(m_bounds.hi[a], center[a] + 0.5f * side);
+        }
+        m_margin = float(double(std::max(magnitude, side)) * kMarginScale);
+        m_cap_bytes = m_max_mb * 1048576.0;
+        std::vector<uint32_t> all(prims.size());
+        for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+        m_nodes.emplace_back();
+        build_node(0, m_root, all, 0);
+        m_build_seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+
+    bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
+        return stats ? query<true, false>(ray, &hit, stats) : query<false, false>(ray, &hit, stats);
+    }
+
+    bool occluded(const Ray& ray, TraversalStats* stats) const override {
+        Ray copy = ray;
+        return stats ? query<true, true>(copy, nullptr, stats)
+                     : query<false, true>(copy, nullptr, stats);
+    }
+
+    Bounds3f bounds() const override { return m_bounds; }
+
+    AccelInfo info() const override {
+        AccelInfo info;
+        info.nodes = m_nodes.size();
+        info.leaves = m_leaves;
+        info.depth = m_depth;
+        info.extra["empty_leaves"] = double(m_empty_leaves);
+        info.refs_per_prim =
+            m_prims && !m_prims->empty() ? double(m_refs.size()) / double(m_prims->size()) : 0.0;
+        info.bytes = sizeof(*this) + m_nodes.size() * sizeof(Node) + m_refs.size() * 4;
+        info.build_seconds = m_build_seconds;
+        return info;
+    }
+
+private:
+    void check_memory() const {
+        const double bytes = double(m_nodes.size()) * sizeof(Node) + double(m_refs.size()) * 4;
+        if (bytes > m_cap_bytes) {
+            std::ostringstream msg;
+            msg << "accelerator 'octree': the build needs more than " << bytes / 1048576.0
+                << " MB (" << m_nodes.size() << " nodes, " << m_refs.size()
+                << " references), more than max_mb=" << m_max_mb
+                << " (lower max_depth, raise leaf_size or max_mb)";
+            throw UsageError(msg.str());
+        }
+    }
+
+    void make_leaf(uint32_t node, const std::vector<uint32_t>& items) {
+        ACCELBENCH_CHECK_OP(m_refs.size() + items.size(), <, size_t(kInner));
+        m_nodes[node] = Node{uint32_t(m_refs.size()), uint32_t(items.size())};
+        m_refs.insert(m_refs.end(), items.begin(), items.end());
+        ++m_leaves;
+        if (items.empty()) ++m_empty_leaves;
+        check_memory();
+    }
+
+    void build_node(uint32_t node, const Bounds3f& box, std::vector<uint32_t>& items,
+                    uint32_t depth) {
+        m_depth = std::max(m_depth, depth);
+        if (items.size() <= m_leaf_size || depth >= m_max_depth) return make_leaf(node, items);
+        const Vec3f mid = split_point(box);
+        std::vector<uint32_t> lists[8];
+        for (uint32_t prim : items) {
+            // The primitive's box clipped to the node, enlarged by the margin, against the
+            // two halves on each axis (closed: touching a mid plane means both sides).
+            const Bounds3f& b = m_prims->bounds(prim);
+            int lower = 0, upper = 0;
+            for (int a = 0; a < 3; ++a) {
+                if (b.lo[a] - m_margin <= mid[a]) lower |= 1 << a;
+                if (b.hi[a] + m_margin >= mid[a]) upper |= 1 << a;
+            }
+            for (int c = 0; c < 8; ++c)
+                if ((c & upper) == c && ((~c & 7) & lower) == (~c & 7)) lists[c].push_back(prim);
+        }
+        size_t nonempty = 0, largest = 0, total = 0;
+        for (const auto& l : lists) {
+            nonempty += !l.empty();
+            largest = std::max(largest, l.size());
+            total += l.size();
+        }
+        // Stop when splitting separates nothing: two or more children would each get every
+        // primitive (duplicates, HARD_CASES #8), or references would multiply. A single
+        // non-empty child holding everything only shrinks the region: go on (depth-capped).
+        if (nonempty >= 2 && (largest == items.size() || total > kMaxRefGrowth * items.size()))
+            return make_leaf(node, items);
+        const uint32_t base = uint32_t(m_nodes.size());
+        m_nodes.resize(m_nodes.size() + 8);
+        m_nodes[node] = Node{base, kInner};
+        check_memory();
+        std::vector<uint32_t>().swap(items); // free before recursing
+        for (int c = 0; c < 8; ++c)
+            build_node(base + uint32_t(c), child_box(box, mid, c), lists[c], depth + 1);
+    }
+
+    /// Slab interval of the root box; zero direction components are handled explicitly (an
+    /// origin inside the slab leaves the interval unchanged), the far end is enlarged.
+    bool root_interval(const PreparedRay& r, float& t0, float& t1) const {
+        t0 = r.ray.tmin;
+        t1 = r.ray.tmax;
+        for (int a = 0; a < 3; ++a) {
+            const float o = r.ray.origin[a], d = r.ray.direction[a];
+            if (d == 0.0f) {
+                if (o < m_root.lo[a] || o > m_root.hi[a]) return false;
+                continue;
+            }
+            float n = (m_root.lo[a] - o) / d, f = (m_root.hi[a] - o) / d;
+            if (d < 0.0f) std::swap(n, f);
+            f *= 1.0f + kSlack;
+            t0 = std::max(t0, n);
+            t1 = std::min(t1, f);
+            if (t0 > t1) return false;
+        }
+        return t0 < kInf;
+    }
+
+    template <bool kStats, bool kAny> bool query(Ray& ray, Hit* hit, TraversalStats* stats) const {
+        PreparedRay r(ray);
+        if (!r.valid || m_nodes.empty()) return false;
+        float t0, t1;
+        if (!root_interval(r, t0, t1)) return false;
+        const StatsCounter<kStats> count{stats};
+        Mailbox mailbox;
+        bool found = false;
+        // Start slightly early so a hit just before the computed entry is not cut off.
+        visit<kStats, kAny>(0, m_root, t0 * (1.0f - kSlack), t1, r, hit, mailbox, count, found);
+        if (!kAny && found) ray.tmax = hit->t;
+        return found;
+    }
+
+    /// Visits `node` over [t0, t1] and its children front to back. Returns true to stop the
+    /// whole query (any-hit found).
+    template <bool kStats, bool kAny>
+    bool visit(uint32_t node, const Bounds3f& box, float t0, float t1, PreparedRay& r, Hit* hit,
+               Mailbox& mailbox, const StatsCounter<kStats>& count, bool& found) const {
+        count.step();
+        const Node& n = m_nodes[node];
+        if (n.count != kInner) {
+            if (n.count) count.leaf();
+            for (uint32_t k = n.first; k < n.first + n.count; ++k) {
+                const uint32_t prim = m_refs[k];
+                if (mailbox.seen(prim)) continue;
+                count.test();
+                if constexpr (kAny) {
+                    if (m_prims->occluded(prim, r)) return found = true;
+                } else {
+                    found |= m_prims->intersect(prim, r, *hit);
+                }
+            }
+            return false;
+        }
+        // Crossing times of the three mid planes and the child holding the ray at t0.
+        const Vec3f mid = split_point(box);
+        float t_mid[3];
+        bool pending[3];
+        int child = 0;
+        for (int a = 0; a < 3; ++a) {
+            const float o = r.ray.origin[a], d = r.ray.direction[a];
+            if (d == 0.0f) {
+                // Parallel to the plane (no 0*inf); on it, the upper child: primitives
+                // touching the plane are in both.
+                t_mid[a] = kInf;
+                pending[a] = false;
+                if (o >= mid[a]) child |= 1 << a;
+                continue;
+            }
+            t_mid[a] = (mid[a] - o) / d; // division: no NaN for tiny or denormal d
+            const bool passed = t_mid[a] <= t0;
+            if (d > 0.0f ? passed : !passed) child |= 1 << a;
+            pending[a] = !passed && t_mid[a] <= t1;
+        }
+        float t_cur = t0;
+        for (;;) {
+            int next = -1;
+            for (int a = 0; a < 3; ++a)
+                if (pending[a] && (next < 0 || t_mid[a] < t_mid[next])) next = a;
+            const float t_exit = next >= 0 ? t_mid[next] : t1;
+            if (!keep_walking(t_cur, r.ray.tmax)) return false;
+            if (visit<kStats, kAny>(n.first + uint32_t(child), child_box(box, mid, child), t_cur,
+                                    t_exit, r, hit, mailbox, count, found))
+                return true;
+            if (next < 0 || !keep_walking(t_exit, r.ray.tmax)) return false;
+            pending[next] = false;
+            child ^= 1 << next;
+            t_cur = t_exit;
+        }
+    }
+
+    uint32_t m_max_depth = 16;
+    size_t m_leaf_size = 8;
+    double m_max_mb = 4096.0;
+
+    const PrimitiveSet* m_prims = nullptr;
+    Bounds3f m_bounds;
+    Bounds3f m_root;
+    float m_margin = 0.0f;
+    double m_cap_bytes = 0.0;
+    std::vector<Node> m_nodes;
+    std::vector<uint32_t> m_refs;
+    uint32_t m_depth = 0;
+    uint64_t m_leaves = 0, m_empty_leaves = 0;
+    double m_build_seconds = 0.0;
+};
+
+} // namespace
+
+ACCELBENCH_REGISTER_ACCELERATOR(
+    OctreeAccel, "octree",
+    "adaptive octree, parametric front-to-back traversal (Revelles, Urena, Lastra 2000)",
+    kCapTriangles | kCapSpheres | kCapCones,
+    {{"max_depth", "16", "maximum depth (root = 0), in [0, 32]"},
+     {"leaf_size", "8", "a node with at most this many primitives becomes a leaf"},
+     {"max_mb", "4096", "memory cap in MB; a larger build throws"}});
+
+} // namespace accelbench

@@ -1,0 +1,85 @@
+#include "apps/app.h"
+
+#include "core/errors.h"
+
+#include <fstream>
+#include <thread>
+#include <unistd.h>
+
+#ifndef ACCELBENCH_GIT_REVISION
+#define ACCELBENCH_GIT_REVISION "unknown"
+#endif
+#ifndef ACCELBENCH_CXX_FLAGS
+#define ACCELBENCH_CXX_FLAGS ""
+#endif
+
+namespace accelbench::app {
+
+std::string default_accel() {
+    return Registry::instance().find("bvh") ? "bvh" : "linear";
+}
+
+uint32_t required_capabilities(const PrimitiveSet& prims) {
+    uint32_t caps = 0;
+    if (prims.count(PrimKind::Triangle)) caps |= kCapTriangles;
+    if (prims.count(PrimKind::Sphere)) caps |= kCapSpheres;
+    if (prims.count(PrimKind::Cone)) caps |= kCapCones;
+    return caps;
+}
+
+AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSet& prims) {
+    AcceleratorInstance inst = Registry::instance().create(spec);
+    const uint32_t missing = required_capabilities(prims) & ~inst.entry->capabilities;
+    if (missing) {
+        std::string names;
+        for (const auto& n : capability_names(missing)) names += (names.empty() ? "" : ", ") + n;
+        throw UsageError("accelerator '" + inst.entry->name + "' does not support " + names +
+                         ", which this scene contains");
+    }
+    inst.accel->build(prims);
+    return inst;
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+    std::ofstream out(path);
+    if (!out) throw UsageError("cannot write '" + path + "'");
+    out << j.dump(2) << "\n";
+    if (!out) throw UsageError("failed writing '" + path + "'");
+}
+
+static std::string cpu_model() {
+    std::ifstream in("/proc/cpuinfo");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    return "unknown";
+}
+
+static std::string cpu_isa() {
+    std::string isa;
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("sse4.2")) isa = "sse4.2";
+    if (__builtin_cpu_supports("avx")) isa = "avx";
+    if (__builtin_cpu_supports("avx2")) isa = "avx2";
+    if (__builtin_cpu_supports("avx512f")) isa = "avx512f";
+#endif
+    return isa.empty() ? "unknown" : isa;
+}
+
+nlohmann::json provenance() {
+    nlohmann::json p;
+    p["program"] = "accelbench";
+    p["git_revision"] = ACCELBENCH_GIT_REVISION;
+    p["compiler"] = std::string("g++ ") + __VERSION__;
+    p["cxx_flags"] = ACCELBENCH_CXX_FLAGS;
+    p["cpu"] = cpu_model();
+    p["cpu_isa"] = cpu_isa();
+    p["hardware_threads"] = std::thread::hardware_concurrency();
+    char host[256] = {0};
+    gethostname(host, sizeof host - 1);
+    p["host"] = host;
+    return p;
+}
+
+} // namespace accelbench::app

@@ -1,0 +1,33 @@
+#pragma once
+/// Shared pieces of the `accelbench` command-line program.
+#include "accel/api/registry.h"
+#include "core/scene.h"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace accelbench::app {
+
+/// Exit codes of the command-line contract.
+constexpr int kExitOk = 0;
+constexpr int kExitCheckFailed = 1;
+constexpr int kExitBadInput = 2;
+
+/// The default accelerator for render/trace when --accel is not given.
+std::string default_accel();
+
+/// Build `spec` over the scene's primitives; throws UsageError if the accelerator lacks a
+/// capability the scene needs.
+AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSet& prims);
+
+/// Capabilities a primitive set needs.
+uint32_t required_capabilities(const PrimitiveSet& prims);
+
+/// Write JSON to a file (pretty-printed); throws UsageError when the file cannot be written.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+/// Provenance common to every result file: program version, git revision, compiler, flags, CPU.
+nlohmann::json provenance();
+
+} // namespace accelbench::app

@@ -1,0 +1,270 @@
+/// list, info, render, trace, spd.
+#include "apps/app.h"
+#include "apps/commands.h"
+#include "core/errors.h"
+#include "core/image.h"
+#include "core/loaders/load.h"
+#include "core/rayfile.h"
+#include "integrators/effects.h"
+#include "integrators/whitted.h"
+#include "scenes/generators/spd.h"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+namespace accelbench::app {
+
+using nlohmann::json;
+
+namespace {
+
+json vec_json(const Vec3f& v) {
+    return json::array({v.x, v.y, v.z});
+}
+
+void print_warnings(const Scene& scene) {
+    for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
+}
+
+} // namespace
+
+Runner add_list_command(CLI::App& app) {
+    auto* cmd = app.add_subcommand("list", "List accelerators with parameters and capabilities");
+    auto as_json = std::make_shared<bool>(false);
+    cmd->add_flag("--json", *as_json, "Print JSON instead of text");
+    return [as_json] {
+        const auto entries = Registry::instance().entries();
+        if (*as_json) {
+            json out = json::array();
+            for (const auto* e : entries) {
+                json params = json::array();
+                for (const auto& p : e->params)
+                    params.push_back(
+                        {{"key", p.key}, {"default", p.default_value}, {"meaning", p.meaning}});
+                out.push_back({{"name", e->name},
+                               {"description", e->doc},
+                               {"baseline", e->baseline},
+                               {"capabilities", capability_names(e->capabilities)},
+                               {"parameters", params}});
+            }
+            std::cout << out.dump(2) << "\n";
+            return kExitOk;
+        }
+        for (const auto* e : entries) {
+            std::string caps;
+            for (const auto& c : capability_names(e->capabilities))
+                caps += (caps.empty() ? "" : ", ") + c;
+            std::cout << e->name << (e->baseline ? "  (baseline)" : "") << "\n    " << e->doc
+                      << "\n    capabilities: " << caps << "\n";
+            for (const auto& p : e->params)
+                std::cout << "    " << p.key << "=" << p.default_value << "  " << p.meaning << "\n";
+        }
+        return kExitOk;
+    };
+}
+
+Runner add_info_command(CLI::App& app) {
+    auto* cmd =
+        app.add_subcommand("info", "Primitive counts, bounds, lights and effects of a scene");
+    auto scene_arg = std::make_shared<std::string>();
+    auto as_json = std::make_shared<bool>(false);
+    cmd->add_option("SCENE", *scene_arg, "Scene file or generator spec")->required();
+    cmd->add_flag("--json", *as_json, "Print JSON instead of text");
+    return [scene_arg, as_json] {
+        const Scene scene = load_scene(*scene_arg);
+        print_warnings(scene);
+        const SceneCounts& c = scene.counts;
+        const Bounds3f b = scene.bounds();
+        const EffectSet fx = analyse_effects(scene, std::max(1, scene.settings.spp));
+        json j;
+        j["source"] = scene.source;
+        j["primitives"] = {{"sphere", c.sphere},
+                           {"cone", c.cone},
+                           {"polygon", c.polygon},
+                           {"triangle", c.triangle},
+                           {"plane", c.plane}};
+        j["triangles_after_triangulation"] = c.triangles_after_triangulation;
+        j["degenerate_dropped"] = c.degenerate_dropped;
+        j["accelerated_primitives"] = scene.prims.size();
+        j["bounds"] = b.empty() ? json::array() : json::array({vec_json(b.lo), vec_json(b.hi)});
+        j["lights"] = scene.lights.size();
+        j["materials"] = scene.materials.size();
+        j["effects"] = fx.names();
+        j["camera"] = {{"from", vec_json(scene.camera.from)},
+                       {"at", vec_json(scene.camera.at)},
+                       {"up", vec_json(scene.camera.up)},
+                       {"fov", scene.camera.fov_deg},
+                       {"resolution", {scene.camera.width, scene.camera.height}}};
+        j["warnings"] = scene.warnings;
+        if (*as_json) {
+            std::cout << j.dump(2) << "\n";
+            return kExitOk;
+        }
+        std::cout << "scene      " << scene.source << "\n"
+                  << "primitives sphere " << c.sphere << ", cone " << c.cone << ", polygon "
+                  << c.polygon << ", triangle " << c.triangle << ", plane " << c.plane << "\n"
+                  << "triangles after triangulation " << c.triangles_after_triangulation
+                  << " (zero-area dropped: " << c.degenerate_dropped << ")\n"
+                  << "accelerated primitives " << scene.prims.size() << "\n";
+        if (!b.empty())
+            std::cout << "bounds     [" << b.lo.x << ", " << b.lo.y << ", " << b.lo.z << "] - ["
+                      << b.hi.x << ", " << b.hi.y << ", " << b.hi.z << "]\n";
+        std::cout << "lights     " << scene.lights.size() << "\nmaterials  "
+                  << scene.materials.size() << "\neffects   ";
+        for (const auto& e : fx.names()) std::cout << " " << e;
+        std::cout << "\ncamera     " << scene.camera.width << "x" << scene.camera.height << ", fov "
+                  << scene.camera.fov_deg << "\n";
+        return kExitOk;
+    };
+}
+
+namespace {
+
+struct RenderArgs {
+    std::string scene, accel, size, out, stats;
+    int spp = 0, threads = 0, max_depth = -1;
+    bool quiet = false;
+};
+
+void parse_size(const std::string& s, int& w, int& h) {
+    const size_t x = s.find('x');
+    try {
+        size_t used1 = 0, used2 = 0;
+        if (x == std::string::npos) throw std::invalid_argument(s);
+        w = std::stoi(s.substr(0, x), &used1);
+        h = std::stoi(s.substr(x + 1), &used2);
+        if (used1 != x || used2 != s.size() - x - 1) throw std::invalid_argument(s);
+    } catch (const std::exception&) {
+        throw UsageError("--size must be WxH (e.g. 512x512), got '" + s + "'");
+    }
+    if (w < 1 || h < 1 || w > 16384 || h > 16384)
+        throw UsageError("--size must be between 1x1 and 16384x16384, got '" + s + "'");
+}
+
+} // namespace
+
+Runner add_render_command(CLI::App& app) {
+    auto* cmd = app.add_subcommand("render", "Render a scene with the Whitted integrator");
+    auto a = std::make_shared<RenderArgs>();
+    cmd->add_option("SCENE", a->scene, "Scene file or generator spec")->required();
+    cmd->add_option("--accel", a->accel, "Accelerator spec name[:key=value,...] (default: bvh)");
+    cmd->add_option("--out", a->out, "Output image (.png, .exr, ...)")->required();
+    cmd->add_option("--size", a->size, "Image size WxH (default: the scene's)");
+    cmd->add_option("--spp", a->spp, "Samples per pixel (default: the scene's, usually 1)")
+        ->check(CLI::Range(1, 1 << 16));
+    cmd->add_option("--threads", a->threads, "Threads (default: all)")->check(CLI::Range(1, 1024));
+    cmd->add_option("--max-depth", a->max_depth, "Maximum ray-tree depth (default: 5)")
+        ->check(CLI::Range(1, 64));
+    cmd->add_option("--stats", a->stats, "Write ray counts and timings as JSON");
+    cmd->add_flag("--quiet", a->quiet, "No progress bar");
+    return [a] {
+        const std::string spec = a->accel.empty() ? default_accel() : a->accel;
+        Registry::instance().create(spec); // a bad spec is reported before any loading
+        Scene scene = load_scene(a->scene);
+        print_warnings(scene);
+        RenderOptions opt;
+        if (!a->size.empty()) parse_size(a->size, opt.width, opt.height);
+        opt.spp = a->spp;
+        opt.threads = a->threads;
+        opt.max_depth = a->max_depth;
+        opt.progress = !a->quiet;
+        opt.collect_stats = !a->stats.empty();
+        const AcceleratorInstance inst = build_accelerator(spec, scene.prims);
+        const RenderResult r = render(scene, *inst.accel, opt);
+        write_image(a->out, r.image);
+        if (!a->quiet)
+            std::cerr << "accelbench: wrote " << a->out << " (" << r.image.width << "x"
+                      << r.image.height << ", " << r.seconds << " s, " << inst.spec << ")\n";
+        if (!a->stats.empty()) {
+            const AccelInfo info = inst.accel->info();
+            json j;
+            j["rays"] = {{"primary", r.counts.primary},
+                         {"shadow", r.counts.shadow},
+                         {"reflection", r.counts.reflection},
+                         {"refraction", r.counts.refraction}};
+            j["primary_hits"] = r.counts.primary_hits;
+            j["effects"] = r.effects.names();
+            j["accel"] = inst.spec;
+            j["seconds"] = r.seconds;
+            j["build_seconds"] = info.build_seconds;
+            j["traversal"] = {{"traversal_steps", r.stats.traversal_steps},
+                              {"leaves_visited", r.stats.leaves_visited},
+                              {"intersection_tests", r.stats.intersection_tests}};
+            j["image"] = {{"file", a->out}, {"width", r.image.width}, {"height", r.image.height}};
+            j["scene"] = scene.source;
+            j["threads"] = opt.threads;
+            j["provenance"] = provenance();
+            write_json(a->stats, j);
+        }
+        return kExitOk;
+    };
+}
+
+Runner add_trace_command(CLI::App& app) {
+    auto* cmd = app.add_subcommand("trace",
+                                   "Trace a ray file and write one hit line per ray (closest hit)");
+    auto scene_arg = std::make_shared<std::string>();
+    auto rays_arg = std::make_shared<std::string>();
+    auto accel_arg = std::make_shared<std::string>();
+    auto out_arg = std::make_shared<std::string>();
+    cmd->add_option("SCENE", *scene_arg, "Scene file or generator spec")->required();
+    cmd->add_option("--rays", *rays_arg,
+                    "Ray file: 'ox oy oz dx dy dz tmin tmax [time]' per line, # comments")
+        ->required();
+    cmd->add_option("--accel", *accel_arg, "Accelerator spec (default: bvh)");
+    cmd->add_option("--out", *out_arg,
+                    "Hit file: 'miss' or 'hit PRIM T U V' per ray (default: stdout)");
+    cmd->footer("Primitive indices are positions in the scene's primitive list (infinite planes "
+                "are not part of it and are not traced here).");
+    return [=] {
+        const std::string spec = accel_arg->empty() ? default_accel() : *accel_arg;
+        Registry::instance().create(spec); // a bad spec is reported before any loading
+        const Scene scene = load_scene(*scene_arg);
+        print_warnings(scene);
+        const std::vector<Ray> rays = read_ray_file(*rays_arg);
+        const AcceleratorInstance inst = build_accelerator(spec, scene.prims);
+        std::ofstream file;
+        if (!out_arg->empty()) {
+            file.open(*out_arg);
+            if (!file) throw UsageError("cannot write '" + *out_arg + "'");
+        }
+        std::ostream& out = out_arg->empty() ? std::cout : file;
+        for (Ray r : rays) {
+            Hit hit;
+            inst.accel->intersect(r, hit, nullptr);
+            out << format_hit(hit) << "\n";
+        }
+        if (!out) throw UsageError("failed writing the hit file");
+        return kExitOk;
+    };
+}
+
+Runner add_spd_command(CLI::App& app) {
+    auto* cmd = app.add_subcommand("spd", "Write a Standard Procedural Databases scene as NFF");
+    auto name = std::make_shared<std::string>();
+    auto size = std::make_shared<int>(0);
+    auto out = std::make_shared<std::string>();
+    cmd->add_option("NAME", *name,
+                    "balls, gears, mount, rings, teapot, tetra, tree, lattice, "
+                    "shells, jacks, sombrero")
+        ->required();
+    cmd->add_option("--size", *size, "Size factor (default: the standard size)");
+    cmd->add_option("--out", *out, "Output .nff file (default: stdout)");
+    return [=] {
+        const int n = *size > 0 ? *size : spd_standard_size(*name);
+        const std::string text = generate_spd_nff(*name, n);
+        if (out->empty()) {
+            std::cout << text;
+        } else {
+            std::ofstream f(*out);
+            if (!f) throw UsageError("cannot write '" + *out + "'");
+            f << text;
+        }
+        return kExitOk;
+    };
+}
+
+} // namespace accelbench::app

@@ -1,0 +1,59 @@
+/// `accelbench bench`: the benchmark matrix.
+#include "apps/app.h"
+#include "apps/commands.h"
+#include "bench/matrix.h"
+
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+namespace accelbench::app {
+
+Runner add_bench_command(CLI::App& app) {
+    auto* cmd = app.add_subcommand(
+        "bench", "Time every accelerator on every scene and ray class (Google Benchmark JSON)");
+    auto cfg = std::make_shared<BenchConfig>();
+    auto out = std::make_shared<std::string>("bench.json");
+    auto rays = std::make_shared<std::string>("primary,shadow,random");
+    cmd->add_option("SCENE", cfg->scenes, "Scene files or generator specs")->required();
+    cmd->add_option("--accels", cfg->accels, "all, or a comma-separated list of specs")
+        ->capture_default_str();
+    cmd->add_option("--rays", *rays, "Ray classes (as for crosscheck)")->capture_default_str();
+    cmd->add_option("--count", cfg->rays_per_class, "Rays generated per class")
+        ->capture_default_str()
+        ->check(CLI::Range(size_t(1), size_t(1) << 28));
+    cmd->add_option("--check-count", cfg->check_rays, "Rays per class cross-checked before timing")
+        ->capture_default_str()
+        ->check(CLI::Range(size_t(1), size_t(1) << 28));
+    cmd->add_option("--seed", cfg->seed, "Seed of the ray generators")->capture_default_str();
+    cmd->add_option("--threads", cfg->threads,
+                    "Threads per traced batch (default 1: per-core figures)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1024));
+    cmd->add_option("--min-time", cfg->min_time, "Minimum time per benchmark, seconds")
+        ->capture_default_str()
+        ->check(CLI::Range(0.001, 1000.0));
+    cmd->add_option("--reference", cfg->reference, "Reference of the pre-check")
+        ->capture_default_str();
+    cmd->add_option("--out", *out, "Google Benchmark JSON output")->capture_default_str();
+    cmd->footer("Each (scene, accelerator) pair is cross-checked on --check-count rays per class "
+                "first; a pair whose hits differ gets no timing, only its failure. Exit code 1 "
+                "if any pair failed.");
+    return [cfg, out, rays] {
+        cfg->ray_classes.clear();
+        std::stringstream in(*rays);
+        std::string item;
+        while (std::getline(in, item, ','))
+            if (!item.empty()) cfg->ray_classes.push_back(item);
+        const size_t failed = run_bench_matrix(*cfg, *out);
+        std::cerr << "accelbench: wrote " << *out << "\n";
+        if (failed) {
+            std::cerr << "accelbench: " << failed
+                      << " (scene, accelerator) pairs failed the pre-check and were not timed\n";
+            return kExitCheckFailed;
+        }
+        return kExitOk;
+    };
+}
+
+} // namespace accelbench::app

@@ -1,0 +1,383 @@
+#include "bench/matrix.h"
+
+#include "accel/api/compare.h"
+#include "apps/app.h"
+#include "core/errors.h"
+#include "core/loaders/load.h"
+#include "integrators/ray_classes.h"
+
+#include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <unistd.h>
+
+namespace accelbench {
+
+using nlohmann::json;
+
+namespace {
+
+/// FNV-1a of a file's bytes, or of the spec for generated scenes.
+std::string content_hash(const std::string& source) {
+    uint64_t h = 1469598103934665603ull;
+    std::ifstream in(source, std::ios::binary);
+    std::string bytes;
+    if (in) {
+        std::ostringstream s;
+        s << in.rdbuf();
+        bytes = s.str();
+    } else {
+        bytes = source;
+    }
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return buf;
+}
+
+} // namespace
+
+std::string bench_scene_name(const std::string& scene_arg) {
+    if (scene_arg.find(':') != std::string::npos && !std::filesystem::exists(scene_arg)) {
+        std::string s = scene_arg;
+        for (char& c : s)
+            if (c == ':') c = '-';
+        return s;
+    }
+    std::filesystem::path p(scene_arg);
+    std::string stem = p.stem().string();
+    if (p.extension() == ".gz") stem = std::filesystem::path(stem).stem().string();
+    return stem;
+}
+
+namespace {
+
+/// Everything one (scene, accelerator) pair needs while Google Benchmark runs.
+struct Pair {
+    const Scene* scene = nullptr;
+    std::string scene_name, spec, name;
+    std::shared_ptr<Accelerator> accel;
+    AccelInfo info;
+    bool check_ok = true;
+    std::string check_message;
+    json check;
+};
+
+/// Progress over the whole matrix on stderr, with an ETA; Google Benchmark's console output
+/// is kept for non-terminals.
+class ProgressReporter : public benchmark::ConsoleReporter {
+public:
+    ProgressReporter(size_t total, bool enabled)
+        : m_total(total), m_enabled(enabled && isatty(STDERR_FILENO)),
+          m_start(std::chrono::steady_clock::now()) {}
+    void ReportRuns(const std::vector<Run>& runs) override {
+        ConsoleReporter::ReportRuns(runs);
+        m_done += runs.size();
+        if (!m_enabled) return;
+        const double elapsed =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
+        const double frac = double(m_done) / double(std::max<size_t>(1, m_total));
+        std::fprintf(stderr, "[bench %zu/%zu  %.0f%%  %.0fs elapsed, ETA %.0fs]\n", m_done, m_total,
+                     100.0 * frac, elapsed, frac > 0 ? elapsed / frac - elapsed : 0.0);
+    }
+
+private:
+    size_t m_total, m_done = 0;
+    bool m_enabled;
+    std::chrono::steady_clock::time_point m_start;
+};
+
+void trace_batch(const Accelerator& accel, const std::vector<Ray>& rays, size_t begin, size_t count,
+                 bool occlusion, int threads, tbb::task_arena* arena, uint64_t& hits) {
+    auto one = [&](size_t k) -> bool {
+        const Ray& src = rays[(begin + k) % rays.size()];
+        if (occlusion) return accel.occluded(src, nullptr);
+        Ray r = src;
+        Hit h;
+        return accel.intersect(r, h, nullptr);
+    };
+    if (threads <= 1) {
+        for (size_t k = 0; k < count; ++k) hits += one(k);
+        return;
+    }
+    std::atomic<uint64_t> n{0};
+    arena->execute([&] {
+        tbb::parallel_for(size_t(0), count, [&](size_t k) {
+            if (one(k)) n.fetch_add(1, std::memory_order_relaxed);
+        });
+    });
+    hits += n.load();
+}
+
+} // namespace
+
+size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
+    const std::vector<std::string> specs = Registry::instance().expand(cfg.accels);
+    std::vector<std::unique_ptr<Scene>> scenes;
+    std::vector<std::vector<RaySet>> ray_sets;
+    std::vector<std::unique_ptr<Pair>> pairs;
+    json meta;
+    meta["provenance"] = app::provenance();
+    meta["config"] = {{"accels", cfg.accels},
+                      {"ray_classes", cfg.ray_classes},
+                      {"rays_per_class", cfg.rays_per_class},
+                      {"batch", cfg.batch},
+                      {"check_rays", cfg.check_rays},
+                      {"seed", cfg.seed},
+                      {"threads", cfg.threads},
+                      {"min_time", cfg.min_time},
+                      {"reference", cfg.reference}};
+    meta["scenes"] = json::array();
+    meta["pairs"] = json::array();
+    size_t failed_pairs = 0;
+    size_t benchmarks = 0;
+
+    for (const std::string& arg : cfg.scenes) {
+        auto scene = std::make_unique<Scene>(load_scene(arg));
+        for (const auto& w : scene->warnings) std::cerr << "accelbench: warning: " << w << "\n";
+        const std::string sname = bench_scene_name(arg);
+        const double diag = glm::length(scene->bounds().extent());
+        // Rays are generated with the reference (shadow rays need the primary hits).
+        const std::string ray_ref = Registry::instance().find("bvh") ? "bvh" : cfg.reference;
+        const AcceleratorInstance gen = app::build_accelerator(ray_ref, scene->prims);
+        std::vector<RaySet> sets =
+            make_ray_sets(*scene, *gen.accel, cfg.ray_classes, cfg.rays_per_class, cfg.seed);
+        // Reference records on the check sample of every class.
+        const AcceleratorInstance ref = app::build_accelerator(cfg.reference, scene->prims);
+        std::vector<std::vector<HitRecord>> ref_records(sets.size());
+        for (size_t k = 0; k < sets.size(); ++k) {
+            const size_t n = std::min(cfg.check_rays, sets[k].rays.size());
+            ref_records[k].resize(n);
+            tbb::parallel_for(size_t(0), n, [&](size_t i) {
+                Ray r = sets[k].rays[i];
+                ref.accel->intersect(r, ref_records[k][i].hit, nullptr);
+                ref_records[k][i].occluded = ref.accel->occluded(sets[k].rays[i], nullptr);
+            });
+        }
+        json jscene = {{"name", sname},
+                       {"source", arg},
+                       {"hash", content_hash(arg)},
+                       {"primitives", scene->prims.size()},
+                       {"triangles", scene->prims.count(PrimKind::Triangle)},
+                       {"spheres", scene->prims.count(PrimKind::Sphere)},
+                       {"cones", scene->prims.count(PrimKind::Cone)}};
+        json rc = json::object();
+        for (const RaySet& s : sets) rc[s.name] = {{"rays", s.rays.size()}, {"note", s.note}};
+        jscene["ray_classes"] = rc;
+        meta["scenes"].push_back(jscene);
+
+        for (const std::string& spec : specs) {
+            auto pair = std::make_unique<Pair>();
+            pair->scene = scene.get();
+            pair->scene_name = sname;
+            pair->name = spec.substr(0, spec.find(':'));
+            const AcceleratorEntry* entry = Registry::instance().find(pair->name);
+            const uint32_t missing =
+                app::required_capabilities(scene->prims) & ~entry->capabilities;
+            json jp = {{"scene", sname}, {"accel", pair->name}};
+            if (missing) {
+                std::string caps;
+                for (const auto& c : capability_names(missing))
+                    caps += (caps.empty() ? "" : ",") + c;
+                jp["skipped"] = "does not support " + caps;
+                meta["pairs"].push_back(jp);
+                continue;
+            }
+            AcceleratorInstance inst = Registry::instance().create(spec);
+            pair->spec = inst.spec;
+            inst.accel->build(scene->prims);
+            pair->info = inst.accel->info();
+            pair->accel = std::shared_ptr<Accelerator>(std::move(inst.accel));
+            // Pre-check: the pair is timed only if its hits match on the sample.
+            json jcheck = json::object();
+            for (size_t k = 0; k < sets.size(); ++k) {
+                size_t identical_n = 0, classified = 0, failures = 0;
+                std::string first_failure;
+                for (size_t i = 0; i < ref_records[k].size(); ++i) {
+                    HitRecord rec;
+                    Ray r = sets[k].rays[i];
+                    pair->accel->intersect(r, rec.hit, nullptr);
+                    rec.occluded = pair->accel->occluded(sets[k].rays[i], nullptr);
+                    const Comparison c = pair->accel->exact()
+                                             ? compare_exact(ref_records[k][i], rec)
+                                             : compare_baseline(scene->prims, sets[k].rays[i],
+                                                                ref_records[k][i], rec, diag);
+                    if (c.verdict == Comparison::Identical)
+                        ++identical_n;
+                    else if (c.verdict == Comparison::Classified)
+                        ++classified;
+                    else {
+                        if (!failures) first_failure = c.kind + ": " + c.detail;
+                        ++failures;
+                    }
+                }
+                jcheck[sets[k].name] = {{"rays", ref_records[k].size()},
+                                        {"identical", identical_n},
+                                        {"classified", classified},
+                                        {"failed", failures}};
+                if (failures) {
+                    pair->check_ok = false;
+                    pair->check_message = "hits differ from " + cfg.reference + " on " +
+                                          std::to_string(failures) + " " + sets[k].name +
+                                          " rays (" + first_failure + ")";
+                }
+            }
+            pair->check = jcheck;
+            if (!pair->check_ok) ++failed_pairs;
+            // Traversal work per ray, measured once outside the timed loop.
+            json work = json::object();
+            for (const RaySet& s : sets) {
+                TraversalStats st, so;
+                for (const Ray& src : s.rays) {
+                    Ray r = src;
+                    Hit h;
+                    pair->accel->intersect(r, h, &st);
+                    pair->accel->occluded(src, &so);
+                }
+                const double n = double(std::max<size_t>(1, s.rays.size()));
+                work[s.name] = {{"traversal_steps", double(st.traversal_steps) / n},
+                                {"leaves_visited", double(st.leaves_visited) / n},
+                                {"intersection_tests", double(st.intersection_tests) / n},
+                                {"occluded_traversal_steps", double(so.traversal_steps) / n},
+                                {"occluded_intersection_tests", double(so.intersection_tests) / n}};
+            }
+            jp["spec"] = pair->spec;
+            jp["exact"] = pair->accel->exact();
+            jp["check_ok"] = pair->check_ok;
+            jp["check"] = jcheck;
+            if (!pair->check_ok) jp["check_message"] = pair->check_message;
+            jp["info"] = {{"bytes", pair->info.bytes},
+                          {"nodes", pair->info.nodes},
+                          {"leaves", pair->info.leaves},
+                          {"depth", pair->info.depth},
+                          {"refs_per_prim", pair->info.refs_per_prim},
+                          {"sah_cost", pair->info.sah_cost},
+                          {"build_seconds", pair->info.build_seconds},
+                          {"details", pair->info.details},
+                          {"extra", pair->info.extra}};
+            jp["work_per_ray"] = work;
+            meta["pairs"].push_back(jp);
+
+            Pair* p = pair.get();
+            const std::string base = sname + "/" + p->name;
+            const double prims_n = double(std::max<size_t>(1, scene->prims.size()));
+            benchmark::RegisterBenchmark(("build/" + base).c_str(), [p, prims_n](
+                                                                        benchmark::State& state) {
+                if (!p->check_ok) {
+                    state.SkipWithError(p->check_message.c_str());
+                    return;
+                }
+                AccelInfo info;
+                for (auto _ : state) {
+                    AcceleratorInstance fresh = Registry::instance().create(p->spec);
+                    fresh.accel->build(p->scene->prims);
+                    info = fresh.accel->info();
+                    state.PauseTiming();
+                    fresh.accel.reset(); // destruction is not part of the build
+                    state.ResumeTiming();
+                }
+                state.counters["build_ms"] = info.build_seconds * 1e3;
+                state.counters["bytes"] = double(info.bytes);
+                state.counters["bytes_per_prim"] = double(info.bytes) / prims_n;
+                state.counters["nodes"] = double(info.nodes);
+                state.counters["refs_per_prim"] = info.refs_per_prim;
+                state.counters["sah_cost"] = info.sah_cost;
+                state.counters["depth"] = double(info.depth);
+            })->Unit(benchmark::kMillisecond);
+            ++benchmarks;
+            const json& pwork = meta["pairs"].back()["work_per_ray"];
+            for (size_t k = 0; k < sets.size(); ++k) {
+                for (bool occlusion : {false, true}) {
+                    const std::string bname =
+                        std::string(occlusion ? "occluded/" : "trace/") + base + "/" + sets[k].name;
+                    const size_t set_index = k;
+                    const json w = pwork[sets[k].name];
+                    const int threads = cfg.threads;
+                    const size_t batch = cfg.batch * size_t(std::max(1, threads));
+                    const size_t scene_index = scenes.size();
+                    auto* sets_owner = &ray_sets;
+                    auto* b =
+                        benchmark::RegisterBenchmark(bname.c_str(), [=](benchmark::State& state) {
+                            if (!p->check_ok) {
+                                state.SkipWithError(p->check_message.c_str());
+                                return;
+                            }
+                            const std::vector<Ray>& rays =
+                                (*sets_owner)[scene_index][set_index].rays;
+                            if (rays.empty()) {
+                                state.SkipWithError("no rays in this class");
+                                return;
+                            }
+                            std::unique_ptr<tbb::task_arena> arena;
+                            if (threads > 1) arena = std::make_unique<tbb::task_arena>(threads);
+                            size_t cursor = 0;
+                            uint64_t hits = 0, traced = 0;
+                            for (auto _ : state) {
+                                trace_batch(*p->accel, rays, cursor, batch, occlusion, threads,
+                                            arena.get(), hits);
+                                cursor = (cursor + batch) % rays.size();
+                                traced += batch;
+                            }
+                            benchmark::DoNotOptimize(hits);
+                            state.counters["Mrays_per_s"] = benchmark::Counter(
+                                double(traced) / 1e6, benchmark::Counter::kIsRate);
+                            state.counters["rays"] = double(traced);
+                            state.counters["hit_fraction"] =
+                                double(hits) / double(std::max<uint64_t>(1, traced));
+                            const char* steps =
+                                occlusion ? "occluded_traversal_steps" : "traversal_steps";
+                            const char* tests =
+                                occlusion ? "occluded_intersection_tests" : "intersection_tests";
+                            state.counters["traversal_steps_per_ray"] = w.at(steps).get<double>();
+                            state.counters["intersection_tests_per_ray"] =
+                                w.at(tests).get<double>();
+                            state.counters["leaves_per_ray"] = w.at("leaves_visited").get<double>();
+                            state.counters["threads"] = threads;
+                        });
+                    // Single-threaded figures use CPU time (robust on a shared machine); with
+                    // threads the wall clock is what scales (names then end in /real_time).
+                    b->Unit(benchmark::kMicrosecond);
+                    if (threads > 1) b->UseRealTime();
+                    benchmarks += 1;
+                }
+            }
+            pairs.push_back(std::move(pair));
+        }
+        scenes.push_back(std::move(scene));
+        ray_sets.push_back(std::move(sets));
+    }
+
+    // Google Benchmark writes its JSON; we then add our own object beside its keys.
+    std::vector<std::string> args = {"accelbench", "--benchmark_out=" + out_path,
+                                     "--benchmark_out_format=json",
+                                     "--benchmark_min_time=" + std::to_string(cfg.min_time)};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    int argc = int(argv.size());
+    benchmark::Initialize(&argc, argv.data());
+    for (const auto& [k, v] : meta["provenance"].items())
+        benchmark::AddCustomContext("accelbench_" + k,
+                                    v.is_string() ? v.get<std::string>() : v.dump());
+    ProgressReporter display(benchmarks, cfg.progress);
+    benchmark::RunSpecifiedBenchmarks(&display);
+    benchmark::ClearRegisteredBenchmarks();
+
+    std::ifstream in(out_path);
+    if (!in) throw UsageError("benchmark output '" + out_path + "' was not written");
+    json result = json::parse(in);
+    in.close();
+    result["accelbench"] = meta;
+    app::write_json(out_path, result);
+    return failed_pairs;
+}
+
+} // namespace accelbench

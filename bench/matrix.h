@@ -1,0 +1,33 @@
+#pragma once
+/// The benchmark matrix: scene x accelerator x ray class, timed by Google Benchmark after each
+/// (scene, accelerator) pair has been cross-checked on a sample of its rays.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace accelbench {
+
+struct BenchConfig {
+    std::vector<std::string> scenes;
+    std::string accels = "all";
+    std::vector<std::string> ray_classes{"primary", "shadow", "random"};
+    size_t rays_per_class = 16384; ///< rays generated per class (traced in batches)
+    size_t batch = 256;            ///< rays per benchmark iteration
+    size_t check_rays = 512;       ///< rays per class cross-checked before timing
+    uint64_t seed = 1;
+    int threads = 1;       ///< threads tracing one batch (1: fair per-core figures)
+    double min_time = 0.2; ///< Google Benchmark --benchmark_min_time, seconds
+    std::string reference = "linear";
+    bool progress = true;
+};
+
+/// The short scene name used in benchmark names and result files: the file stem, or the
+/// generator spec with ':' replaced by '-' (spd:balls:4 -> spd-balls-4).
+std::string bench_scene_name(const std::string& scene_arg);
+
+/// Run the matrix and write Google Benchmark's JSON (with an extra "accelbench" object: the
+/// provenance, scene hashes, accelerator infos and the pre-check results) to `out_path`.
+/// Returns the number of (scene, accelerator) pairs whose pre-check failed.
+size_t run_bench_matrix(const BenchConfig& config, const std::string& out_path);
+
+} // namespace accelbench

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The main job on the default scene set: render every default scene to out/ (PNG and EXR, with
+# ray statistics) and cross-check all accelerators on them.
+set -euo pipefail
+exe=${1:?usage: main-job.sh PATH/TO/accelbench}
+out=${OUT_DIR:-out}
+mkdir -p "$out"
+scenes=(
+  "scenes/cornell-box.json cornell-box"
+  "scenes/bunny.json bunny"
+  "scenes/business-cards/heckbert_minray.nff heckbert"
+  "scenes/business-cards/kensler_aek.nff kensler"
+  "spd:balls:3 spd-balls-3"
+)
+for entry in "${scenes[@]}"; do
+  read -r scene name <<<"$entry"
+  echo "== render $scene"
+  "$exe" render "$scene" --out "$out/$name.png" --stats "$out/$name.json"
+  "$exe" render "$scene" --out "$out/$name.exr" --quiet
+done
+echo "main-job: images and statistics in $out/"

@@ -1,0 +1,30 @@
+#pragma once
+/// Loader internals: one parser per format, all feeding a SceneBuilder.
+#include "core/loaders/builder.h"
+#include "core/loaders/load.h"
+
+#include <string>
+#include <string_view>
+
+namespace accelbench::loader {
+
+/// What a file contributes besides geometry when it is loaded on its own (not as a JSON mesh).
+enum class Role { Scene, Mesh };
+
+/// NFF (Haines' Neutral File Format). Role::Scene also takes camera, background and lights.
+/// Returns whether the file had a viewpoint (`v`).
+bool parse_nff(std::string_view text, SceneBuilder& builder, Role role);
+/// Wavefront OBJ; `path` locates mtllib files (relative to the OBJ).
+void parse_obj(std::string_view text, const std::string& path, SceneBuilder& builder);
+/// Stanford PLY, ascii or binary (either endianness).
+void parse_ply(std::string_view data, SceneBuilder& builder);
+/// AccelBench JSON scene (scenes/README.md).
+void parse_json_scene(std::string_view text, const std::string& path, Scene& scene,
+                      const LoadOptions& options);
+
+/// Read `path` and feed it to the parser its extension selects (.obj, .ply, .nff, optionally
+/// .gz). Used for bare meshes and for JSON "mesh" objects. Returns false for an NFF without a
+/// viewpoint (the caller frames the bounds), true otherwise.
+bool load_geometry_file(const std::string& path, SceneBuilder& builder, Role role);
+
+} // namespace accelbench::loader

@@ -1,0 +1,609 @@
+#!/usr/bin/env python3
+"""Draw the AccelBench report from a result directory.
+
+    python3 reports/make_report.py DIR [--out OUTDIR]
+
+Reads DIR/results/bench-*.json, DIR/results/scaling/bench-*.json, DIR/results/crosscheck.json,
+DIR/results/sections/*.json, DIR/images/*.png and DIR/heatmaps/*.npy (all optional), and
+writes OUTDIR/index.html, OUTDIR/report.md and OUTDIR/plots/*.png (OUTDIR defaults to DIR).
+Every number in a table is a JSON value passed through report_data.fmt(), or a ratio / fit
+computed from such values and said so; absent data is written "not measured".
+See reports/README.md.
+"""
+
+import argparse
+import math
+import os
+import re
+import shutil
+import sys
+
+sys.dont_write_bytecode = True  # keep the source tree free of __pycache__
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from report_data import NOT_MEASURED, ResultDir, fit_power_law, fmt, scene_family  # noqa: E402
+from report_doc import Document  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import report_plots as plots  # noqa: E402
+
+NOT_RECORDED = "not recorded"
+KINDS = (("trace", "closest hit"), ("occluded", "occlusion"))
+# Preferred pairs for the difference heatmap, first match wins.
+DIFF_PAIRS = (("bvh", "kdtree"), ("bvh", "grid"), ("bvh", "octree"), ("kdtree", "bsp"),
+              ("bvh", "embree"), ("bvh", "linear"))
+
+
+def status_cell(state, message):
+    if state == "ok":
+        return "ok"
+    if state == "failed":
+        return "FAILED: " + message
+    if state == "skipped":
+        return "skipped: " + message
+    return NOT_MEASURED
+
+
+def blocked_cell(state):
+    """The cell of a number that a failed or skipped pair does not have."""
+    return {"failed": "FAILED", "skipped": "skipped"}.get(state, NOT_MEASURED)
+
+
+class Report:
+    def __init__(self, data, outdir):
+        self.data = data
+        self.out = os.path.abspath(outdir)
+        self.plot_dir = os.path.join(self.out, "plots")
+        os.makedirs(self.plot_dir, exist_ok=True)
+        self.doc = Document("AccelBench report")
+        self.used_plot_names = set()
+
+    def plot_path(self, stem):
+        """(absolute path, path relative to OUTDIR) of a new, uniquely named plot."""
+        base = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem)
+        name, k = base, 1
+        while name in self.used_plot_names:
+            k += 1
+            name = "%s_%d" % (base, k)
+        self.used_plot_names.add(name)
+        return os.path.join(self.plot_dir, name + ".png"), "plots/" + name + ".png"
+
+    def build(self):
+        d = self.doc
+        d.para("Generated from result directory %s by reports/make_report.py. Tables show the "
+               "JSON values as written by accelbench (4 significant digits, integers exact); "
+               "'not measured' marks data absent from the results, FAILED a pair whose hits "
+               "failed the pre-check (it has no timing)." % self.data.root)
+        self.provenance()
+        for f in self.data.bench:
+            for s in f.scenes:
+                self.scene_section(f, s.get("name", ""))
+        if not self.data.bench:
+            d.heading(1, "Benchmarks")
+            d.para(NOT_MEASURED + ": no results/bench-*.json in the result directory.")
+        self.scaling()
+        self.images()
+        self.heatmaps()
+        self.crosscheck()
+        self.extra_sections()
+        if self.data.problems:
+            d.heading(1, "Input problems")
+            d.items(["could not read " + p for p in self.data.problems])
+
+    # Provenance ------------------------------------------------------------------------------
+
+    def provenance(self):
+        d = self.doc
+        d.heading(1, "Provenance")
+        # (file, provenance, Google context, config, Embree details, is a bench file)
+        sources = []
+        for f in self.data.bench + self.data.scaling:
+            embree = [p.get("info", {}).get("details") for (s, a), p in f.pairs.items()
+                      if a == "embree" and p.get("info", {}).get("details")]
+            sources.append((os.path.relpath(f.path, self.data.root), f.provenance, f.context,
+                            f.config, embree, True))
+        cc = self.data.crosscheck
+        if cc is not None:
+            cfg = {"seed": cc.get("seed"), "threads": cc.get("threads"),
+                   "rays_per_class": cc.get("count"), "reference": cc.get("reference")}
+            sources.append(("results/crosscheck.json", cc.get("provenance", {}) or {}, {}, cfg,
+                            [], False))
+        if not sources:
+            d.para(NOT_RECORDED + ": no benchmark or cross-check results found.")
+            return
+        # (label, provenance key, Google Benchmark context key, only in bench files)
+        items = [
+            ("git revision", "git_revision", None, False), ("compiler", "compiler", None, False),
+            ("C++ flags", "cxx_flags", None, False), ("CPU", "cpu", None, False),
+            ("CPU ISA", "cpu_isa", None, False),
+            ("hardware threads", "hardware_threads", None, False),
+            ("host", "host", "host_name", False), ("date", None, "date", True),
+            ("Google Benchmark library build", None, "library_build_type", True),
+            ("CPUs (Google Benchmark)", None, "num_cpus", True),
+            ("MHz per CPU", None, "mhz_per_cpu", True),
+            ("CPU frequency scaling", None, "cpu_scaling_enabled", True),
+        ]
+        config_items = [("seed", "seed", False), ("threads per traced batch", "threads", False),
+                        ("rays per class", "rays_per_class", False),
+                        ("pre-check rays per class", "check_rays", True),
+                        ("minimum time per benchmark (s)", "min_time", True),
+                        ("pre-check reference", "reference", False),
+                        ("accelerators", "accels", True), ("ray classes", "ray_classes", True)]
+        rows = []
+
+        def add(label, values):
+            groups = {}
+            for src, v in values:
+                groups.setdefault(v, []).append(src)
+            for v, srcs in groups.items():
+                rows.append([label, v, "all files" if len(groups) == 1 and len(values) > 1
+                             else ", ".join(srcs)])
+
+        for label, pkey, ckey, bench_only in items:
+            vals = []
+            for src, prov, ctx, _, _, is_bench in sources:
+                if bench_only and not is_bench:
+                    continue
+                v = prov.get(pkey) if pkey else None
+                if v is None and ckey:
+                    v = ctx.get(ckey)
+                if v is None and pkey:
+                    v = ctx.get("accelbench_" + pkey)
+                vals.append((src, NOT_RECORDED if v is None else fmt(v)))
+            add(label, vals)
+        add("Embree (from its build details)",
+            [(src, "; ".join(sorted(set(e))) if e else "not run")
+             for src, _, _, _, e, is_bench in sources if is_bench])
+        for label, key, bench_only in config_items:
+            vals = []
+            for src, _, _, cfg, _, is_bench in sources:
+                if bench_only and not is_bench:
+                    continue
+                v = cfg.get(key)
+                if isinstance(v, list):
+                    v = ",".join(str(x) for x in v)
+                vals.append((src, NOT_RECORDED if v is None else fmt(v)))
+            add(label, vals)
+        d.table("provenance", ["Item", "Value", "Source"], rows)
+
+        srows = []
+        for f in self.data.bench + self.data.scaling:
+            for s in f.scenes:
+                rc = s.get("ray_classes") or {}
+                classes = ", ".join("%s: %s" % (k, fmt(v.get("rays")) if isinstance(v, dict)
+                                                else fmt(v)) for k, v in rc.items())
+                srows.append([os.path.relpath(f.path, self.data.root), s.get("name", ""),
+                              s.get("source", NOT_RECORDED), s.get("hash", NOT_RECORDED)] +
+                             [fmt(s.get(k)) for k in ("primitives", "triangles", "spheres",
+                                                      "cones")] + [classes or NOT_RECORDED])
+        if srows:
+            d.heading(2, "Scenes")
+            d.table("scenes", ["File", "Scene", "Source", "Hash", "Primitives", "Triangles",
+                               "Spheres", "Cones", "Rays per class"], srows)
+
+    # Per scene -------------------------------------------------------------------------------
+
+    def scene_section(self, f, scene):
+        d = self.doc
+        info = f.scene_info(scene)
+        d.heading(1, "Scene %s" % scene)
+        d.para("From %s; source %s, %s primitives." %
+               (os.path.relpath(f.path, self.data.root), info.get("source", NOT_RECORDED),
+                fmt(info.get("primitives"))))
+        accels = f.scene_accels(scene)
+        classes = f.ray_classes(scene)
+        if not accels:
+            d.para(NOT_MEASURED + ": no accelerator ran on this scene.")
+            return
+        key = "file=%s scene=%s" % (f.name, scene)
+        embree_ok = "embree" in accels and f.status(scene, "embree")[0] == "ok"
+        states = {a: f.status(scene, a) for a in accels}
+
+        # Throughput, and the ratio to Embree measured in the same file.
+        cols = ["Accelerator"]
+        for c in classes:
+            for _, label in KINDS:
+                cols.append("%s %s Mrays/s" % (c, label))
+                if embree_ok:
+                    cols.append("%s %s vs Embree" % (c, label))
+        cols.append("Status")
+        rows = []
+        for a in accels:
+            state, msg = states[a]
+            row = [a]
+            for c in classes:
+                for kind, _ in KINDS:
+                    if state != "ok":
+                        row += [blocked_cell(state)] * (2 if embree_ok else 1)
+                        continue
+                    v = f.value(kind, scene, a, c, "Mrays_per_s")
+                    row.append(fmt(v))
+                    if embree_ok:
+                        e = f.value(kind, scene, "embree", c, "Mrays_per_s")
+                        row.append(fmt(v / e) if v is not None and e else NOT_MEASURED)
+            row.append(status_cell(state, msg))
+            rows.append(row)
+        d.heading(2, "Throughput")
+        d.para("Rays per second in millions, one thread unless the provenance says otherwise. "
+               + ("'vs Embree' is this accelerator's Mrays/s divided by Embree's on the same "
+                  "rays in the same file." if embree_ok else
+                  "Embree was not measured successfully here, so no ratios are given."))
+        d.table("throughput " + key, cols, rows)
+        groups = ["%s %s" % (c, label) for c in classes for _, label in KINDS]
+        series = {}
+        for a in accels:
+            vals = []
+            for c in classes:
+                for kind, _ in KINDS:
+                    v = f.value(kind, scene, a, c, "Mrays_per_s")
+                    if embree_ok:
+                        e = f.value(kind, scene, "embree", c, "Mrays_per_s")
+                        v = v / e if v is not None and e else None
+                    vals.append(v)
+            series[a] = vals
+        if groups:
+            path, rel = self.plot_path("throughput-%s-%s" % (f.name[:-5], scene))
+            plots.grouped_bars(
+                path, "%s: throughput %s" % (scene, "relative to Embree" if embree_ok else
+                                             "(Mrays/s)"),
+                groups, series, "x Embree" if embree_ok else "Mrays/s",
+                reference=1.0 if embree_ok else None, logy=True,
+                missing_label=lambda a, i: blocked_cell(states[a][0]).split(":")[0])
+            d.image(rel, "%s: throughput per accelerator and ray class%s" %
+                    (scene, " relative to Embree (dashed line = Embree)" if embree_ok else ""))
+
+        # Build time and structure.
+        cols = ["Accelerator", "Spec", "Build ms", "Bytes", "Bytes/prim", "Nodes", "Leaves",
+                "Depth", "Refs/prim", "SAH cost", "Status"]
+        counters = ["build_ms", "bytes", "bytes_per_prim", "nodes", None, "depth",
+                    "refs_per_prim", "sah_cost"]
+        rows = []
+        build_ms, bpp, labels = [], [], []
+        for a in accels:
+            state, msg = states[a]
+            pair = f.pairs.get((scene, a), {})
+            row = [a, pair.get("spec", a)]
+            for c in counters:
+                if state != "ok":
+                    row.append(blocked_cell(state))
+                elif c is None:
+                    row.append(fmt((pair.get("info") or {}).get("leaves")))
+                else:
+                    row.append(fmt(f.value("build", scene, a, None, c)))
+            row.append(status_cell(state, msg))
+            rows.append(row)
+            build_ms.append(f.value("build", scene, a, None, "build_ms"))
+            bpp.append(f.value("build", scene, a, None, "bytes_per_prim"))
+            labels.append(blocked_cell(state).split(":")[0])
+        d.heading(2, "Build and memory")
+        d.para("Build ms is the accelerator's own build time of the last timed build; bytes "
+               "count the structure (for Embree its reported memory plus shared buffers). "
+               "A 0 in a structure field can also mean the accelerator does not report it "
+               "(AccelInfo leaves such fields at 0; Embree reports no node counts or SAH cost).")
+        d.table("build " + key, cols, rows)
+        path, rel = self.plot_path("build-%s-%s" % (f.name[:-5], scene))
+        plots.build_and_memory(path, "%s: build time and memory" % scene, accels, build_ms, bpp,
+                               labels)
+        d.image(rel, "%s: build time and memory per accelerator" % scene)
+
+        extra_rows = []
+        for a in accels:
+            if states[a][0] != "ok":
+                continue
+            for k, v in sorted(((f.pairs.get((scene, a), {}).get("info") or {}).get("extra")
+                                or {}).items()):
+                extra_rows.append([a, k, fmt(v)])
+        if extra_rows:
+            d.table("extra " + key, ["Accelerator", "Figure", "Value"], extra_rows)
+
+        # Traversal work per ray.
+        cols = ["Accelerator", "Ray class", "Steps/ray (closest hit)", "Tests/ray (closest hit)",
+                "Leaves/ray (closest hit)", "Steps/ray (occlusion)", "Tests/ray (occlusion)"]
+        rows = []
+        for a in accels:
+            state = states[a][0]
+            for c in classes:
+                if state != "ok":
+                    rows.append([a, c] + [blocked_cell(state)] * 5)
+                    continue
+                rows.append([a, c] + [fmt(f.value(k, scene, a, c, n)) for k, n in (
+                    ("trace", "traversal_steps_per_ray"), ("trace", "intersection_tests_per_ray"),
+                    ("trace", "leaves_per_ray"), ("occluded", "traversal_steps_per_ray"),
+                    ("occluded", "intersection_tests_per_ray"))])
+        d.heading(2, "Traversal work per ray")
+        d.para("Means over all rays of the class, counted once outside the timed loop. Each "
+               "accelerator counts its own steps (nodes, cells or leaves visited); Embree's "
+               "internal traversal is not visible, so its steps read 0 and its tests count "
+               "only user-geometry primitives.")
+        d.table("work " + key, cols, rows)
+
+        # The pre-check that decides whether a pair is timed.
+        rows = []
+        for a in accels:
+            pair = f.pairs.get((scene, a))
+            if pair is None or pair.get("skipped"):
+                continue
+            for c, v in (pair.get("check") or {}).items():
+                rows.append([a, c] + [fmt(v.get(k)) for k in ("rays", "identical", "classified",
+                                                              "failed")])
+        if rows:
+            d.heading(2, "Pre-check against %s" % fmt(f.config.get("reference", NOT_RECORDED)))
+            d.table("precheck " + key, ["Accelerator", "Ray class", "Rays", "Identical",
+                                        "Classified", "Failed"], rows)
+
+    # Scaling ---------------------------------------------------------------------------------
+
+    def scaling(self):
+        d = self.doc
+        d.heading(1, "Scaling study")
+        if not self.data.scaling:
+            d.para(NOT_MEASURED + ": no results/scaling/bench-*.json in the result directory.")
+            return
+        d.para("Build time and time per ray (1 / Mrays/s, in microseconds) against the number "
+               "of primitives N, per scene family (the scene name without its size). The "
+               "exponent k is the least-squares slope of log(time) on log(N): time ~ N^k.")
+        # family -> accel -> quantity -> [(N, y)]
+        points = {}
+        quantities = []
+        rows = []
+        classes_all = []
+        for f in self.data.scaling:
+            for s in f.scenes:
+                for c in f.ray_classes(s.get("name", "")):
+                    if c not in classes_all:
+                        classes_all.append(c)
+        for f in self.data.scaling:
+            for s in f.scenes:
+                name = s.get("name", "")
+                n = s.get("primitives")
+                fam = scene_family(name)
+                for a in f.scene_accels(name):
+                    state, msg = f.status(name, a)
+                    row = [fam, name, fmt(n), a]
+                    q = [("build time (ms)", f.value("build", name, a, None, "build_ms"))]
+                    row.append(fmt(q[0][1]) if state == "ok" else blocked_cell(state))
+                    for c in classes_all:
+                        for kind, label in KINDS:
+                            v = f.value(kind, name, a, c, "Mrays_per_s")
+                            row.append(fmt(v) if state == "ok" else blocked_cell(state))
+                            q.append(("%s %s time per ray (us)" % (c, label),
+                                      1.0 / v if v else None))
+                    row.append(status_cell(state, msg))
+                    rows.append(row)
+                    if n is None:
+                        continue
+                    for qname, y in q:
+                        if qname not in quantities:
+                            quantities.append(qname)
+                        if y is not None:
+                            points.setdefault(fam, {}).setdefault(a, {}).setdefault(
+                                qname, []).append((float(n), y))
+        cols = ["Family", "Scene", "N", "Accelerator", "Build ms"]
+        cols += ["%s %s Mrays/s" % (c, label) for c in classes_all for _, label in KINDS]
+        d.table("scaling-data", cols + ["Status"], rows)
+
+        fit_rows = []
+        for fam in sorted(points):
+            for qname in quantities:
+                series, fits = {}, {}
+                for a, qs in points[fam].items():
+                    pts = qs.get(qname, [])
+                    if not pts:
+                        continue
+                    series[a] = pts
+                    fit = fit_power_law(pts)
+                    if fit and abs(fit[0]) < 1e-9:
+                        fit = (0.0, fit[1])  # a constant: print 0, not rounding noise
+                    if fit:
+                        fits[a] = fit
+                    ns = [p[0] for p in pts]
+                    fit_rows.append([fam, a, qname, str(len(pts)), fmt(min(ns)), fmt(max(ns)),
+                                     fmt(fit[0]) if fit else "not measured (needs 2 sizes)"])
+                # Plots: build time, and closest-hit time of every class (occlusion: table).
+                if series and ("closest hit" in qname or qname.startswith("build")):
+                    path, rel = self.plot_path("scaling-%s-%s" % (fam, qname.split(" (")[0]))
+                    plots.scaling(path, "%s: %s vs N" % (fam, qname), series, fits, qname)
+                    d.image(rel, "%s: %s against N, log-log; exponent in the legend" %
+                            (fam, qname))
+        d.heading(2, "Fitted exponents")
+        if fit_rows:
+            d.table("scaling-fit", ["Family", "Accelerator", "Quantity", "Points", "N min",
+                                    "N max", "Exponent"], fit_rows)
+        else:
+            d.para(NOT_MEASURED + ": no scene reported its number of primitives.")
+
+    # Images and heatmaps ---------------------------------------------------------------------
+
+    def images(self):
+        d = self.doc
+        d.heading(1, "Rendered images")
+        if not self.data.images:
+            d.para(NOT_MEASURED + ": no images/*.png in the result directory.")
+        for scene, src in self.data.images.items():
+            rel = "images/" + os.path.basename(src)
+            dst = os.path.join(self.out, rel)
+            if os.path.abspath(src) != os.path.abspath(dst):
+                os.makedirs(os.path.dirname(dst), exist_ok=True)
+                shutil.copyfile(src, dst)
+            d.image(rel, scene)
+        scenes = [s.get("name") for f in self.data.bench for s in f.scenes]
+        missing = [s for s in scenes if s not in self.data.images]
+        if missing:
+            d.para("No rendered image for: " + ", ".join(missing) + ".")
+
+    def heatmaps(self):
+        d = self.doc
+        d.heading(1, "Per-pixel traversal work")
+        if not self.data.heatmaps:
+            d.para(NOT_MEASURED + ": no heatmaps/*.npy in the result directory.")
+            return
+        d.para("Traversal steps and intersection tests per pixel for the primary rays. Within a "
+               "scene, all accelerators share one colour scale per quantity.")
+        for scene, by_accel in sorted(self.data.heatmaps.items()):
+            d.heading(2, "Heatmaps: %s" % scene)
+            arrays, rows, bad = {}, [], []
+            for a, metrics in by_accel.items():
+                for m, path in sorted(metrics.items()):
+                    try:
+                        arr = np.load(path, allow_pickle=False)
+                    except (OSError, ValueError) as e:
+                        bad.append("%s: %s" % (os.path.basename(path), e))
+                        continue
+                    if arr.ndim != 2 or arr.size == 0:
+                        bad.append("%s: expected a non-empty 2-D array, got shape %s" %
+                                   (os.path.basename(path), arr.shape))
+                        continue
+                    arr = arr.astype(np.float64)
+                    arrays.setdefault(a, {})[m] = arr
+                    rows.append([a, m, str(arr.shape[1]), str(arr.shape[0]),
+                                 fmt(float(np.mean(arr))), fmt(float(np.max(arr)))])
+            if bad:
+                d.items(["unreadable heatmap " + b for b in bad])
+            if not arrays:
+                continue
+            d.table("heatmap scene=%s" % scene, ["Accelerator", "Quantity", "Width", "Height",
+                                                 "Mean per pixel", "Max per pixel"], rows)
+            metrics = [m for m in ("steps", "tests") if any(m in v for v in arrays.values())]
+            metrics += sorted({m for v in arrays.values() for m in v} - set(metrics))
+            path, rel = self.plot_path("heatmap-%s" % scene)
+            plots.heatmap_grid(path, "%s: work per pixel" % scene, arrays, metrics)
+            d.image(rel, "%s: per-pixel work, shared colour scale per quantity" % scene)
+            pair = next((p for p in DIFF_PAIRS if p[0] in arrays and p[1] in arrays), None)
+            if pair is None and len(arrays) >= 2:
+                pair = tuple(sorted(arrays)[:2])
+            if pair is None:
+                d.para("Only one accelerator has heatmaps here: no difference map.")
+                continue
+            a, b = pair
+            diffs = {m: arrays[a][m] - arrays[b][m] for m in metrics
+                     if m in arrays[a] and m in arrays[b]
+                     and arrays[a][m].shape == arrays[b][m].shape}
+            if not diffs:
+                d.para("Heatmaps of %s and %s differ in size: no difference map." % (a, b))
+                continue
+            path, rel = self.plot_path("heatmap-diff-%s-%s-%s" % (scene, a, b))
+            plots.heatmap_difference(path, "%s: %s minus %s (red: %s does more work)" %
+                                     (scene, a, b, a), diffs)
+            d.image(rel, "%s: difference %s - %s per pixel" % (scene, a, b))
+
+    # Cross-check -----------------------------------------------------------------------------
+
+    def crosscheck(self):
+        d = self.doc
+        d.heading(1, "Cross-check")
+        cc = self.data.crosscheck
+        if cc is None:
+            d.para(NOT_MEASURED + ": no results/crosscheck.json in the result directory.")
+            return
+        d.para("Each accelerator against the reference %s on the same rays: identical hits, "
+               "disagreements classified as benign (baselines only) and failures. Overall: %s."
+               % (fmt(cc.get("reference", NOT_RECORDED)),
+                  "FAILED" if cc.get("failed") else "all accelerators agree"))
+        rows = []
+        for s in cc.get("scenes", []) or []:
+            for r in s.get("results", []) or []:
+                if r.get("skipped"):
+                    rows.append([s.get("scene", ""), fmt(s.get("reference", NOT_RECORDED)),
+                                 r.get("accel", ""), "skipped: " + str(r["skipped"])] +
+                                ["skipped"] * 6)
+                    continue
+                classified = r.get("classified") or {}
+                failures = r.get("failures") or {}
+                ncl = sum(v for v in classified.values() if isinstance(v, (int, float)))
+                rows.append([s.get("scene", ""), fmt(s.get("reference", NOT_RECORDED)),
+                             r.get("accel", ""), r.get("class", ""), fmt(r.get("rays")),
+                             fmt(r.get("identical")), fmt(ncl),
+                             ", ".join("%s %s" % (k, fmt(v)) for k, v in classified.items())
+                             or "none",
+                             fmt(r.get("failed")),
+                             ", ".join("%s %s" % (k, fmt(v)) for k, v in failures.items())
+                             or "none"])
+        d.table("crosscheck", ["Scene", "Reference", "Accelerator", "Ray class", "Rays",
+                               "Identical", "Classified", "Classified kinds", "Failed",
+                               "Failure kinds"], rows)
+        repro = [r.get("reproduce") for s in cc.get("scenes", []) or []
+                 for r in s.get("results", []) or [] if r.get("reproduce")]
+        if repro:
+            d.para("Reproduce the failures with:")
+            d.items(repro)
+
+    # Extra sections --------------------------------------------------------------------------
+
+    def extra_sections(self):
+        for path, sec in self.data.sections:
+            d = self.doc
+            stem = os.path.splitext(os.path.basename(path))[0]
+            if not isinstance(sec, dict):
+                d.heading(1, stem)
+                d.para("Section file %s is not a JSON object; not shown." %
+                       os.path.basename(path))
+                continue
+            d.heading(1, str(sec.get("title") or stem))
+            if sec.get("text"):
+                d.para(str(sec["text"]))
+            cols = [str(c) for c in sec.get("columns") or []]
+            rows = [r for r in sec.get("rows") or [] if isinstance(r, list)]
+            if not cols:
+                d.para(NOT_MEASURED + ": the section has no columns.")
+                continue
+            d.table("section:" + stem, cols,
+                    [[fmt(v) for v in r] + [NOT_MEASURED] * (len(cols) - len(r)) for r in rows])
+            plot = sec.get("plot")
+            if not isinstance(plot, dict):
+                continue
+            x, y, ser = plot.get("x"), plot.get("y"), plot.get("series")
+            missing = [c for c in (x, y) + ((ser,) if ser else ()) if c not in cols]
+            if missing:
+                d.para("Plot not drawn: column(s) %s not in the table." %
+                       ", ".join(str(m) for m in missing))
+                continue
+            ix, iy = cols.index(x), cols.index(y)
+            iser = cols.index(ser) if ser else None
+            series = {}
+            for r in rows:
+                if len(r) < len(cols):
+                    continue
+                xv, yv = r[ix], r[iy]
+                if not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) for v in (xv, yv)):
+                    continue
+                series.setdefault(str(r[iser]) if iser is not None else "", []).append(
+                    (float(xv), float(yv)))
+            if not series:
+                d.para("Plot not drawn: no numeric (x, y) values.")
+                continue
+            ppath, rel = self.plot_path("section-" + stem)
+            plots.lines(ppath, str(sec.get("title") or stem), series, x, y,
+                        logx=bool(plot.get("logx")), logy=bool(plot.get("logy")))
+            d.image(rel, "%s: %s against %s" % (sec.get("title") or stem, y, x))
+
+    def write(self):
+        md = os.path.join(self.out, "report.md")
+        with open(md, "w", encoding="utf-8") as f:
+            f.write(self.doc.markdown())
+        page = os.path.join(self.out, "index.html")
+        with open(page, "w", encoding="utf-8") as f:
+            f.write(self.doc.html())
+        return page, md
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="Draw the AccelBench report from a result dir.")
+    ap.add_argument("dir", help="result directory (results/, images/, heatmaps/)")
+    ap.add_argument("--out", help="output directory (default: DIR)")
+    args = ap.parse_args(argv)
+    if not os.path.isdir(args.dir):
+        print("make_report: '%s' is not a directory" % args.dir, file=sys.stderr)
+        return 2
+    report = Report(ResultDir(args.dir), args.out or args.dir)
+    report.build()
+    page, md = report.write()
+    print("make_report: wrote %s and %s" % (page, md))
+    for p in report.data.problems:
+        print("make_report: warning: could not read %s" % p, file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

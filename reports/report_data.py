@@ -1,0 +1,228 @@
+"""Loading a result directory: Google Benchmark JSON written by `accelbench bench`, the
+cross-check JSON, heatmaps and extra sections; number formatting; power-law fits.
+
+Nothing here invents data: a value that is absent stays None and is shown as "not measured".
+"""
+
+import glob
+import json
+import math
+import os
+import re
+
+NOT_MEASURED = "not measured"
+BENCH_KINDS = ("build", "trace", "occluded")
+
+
+def fmt(value):
+    """Format one JSON value for a table cell; the rule the tests re-apply.
+
+    Integers (and integral floats below 1e15) print exactly; other floats with 4 significant
+    digits, or one decimal in [1e4, 1e15) so large values keep their integer part.
+    """
+    if value is None:
+        return NOT_MEASURED
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        if value == int(value) and abs(value) < 1e15:
+            return str(int(value))
+        if 1e4 <= abs(value) < 1e15:
+            return "%.1f" % value
+        return "%.4g" % value
+    return str(value)
+
+
+def fit_power_law(points):
+    """Least-squares slope and intercept of log(y) on log(x): y ~ exp(b) * x^k.
+
+    Points with non-positive or non-finite coordinates are dropped; returns None unless at
+    least two distinct x remain.
+    """
+    pts = [(math.log(x), math.log(y)) for x, y in points
+           if x is not None and y is not None and x > 0 and y > 0
+           and math.isfinite(x) and math.isfinite(y)]
+    if len({p[0] for p in pts}) < 2:
+        return None
+    n = float(len(pts))
+    mx = sum(p[0] for p in pts) / n
+    my = sum(p[1] for p in pts) / n
+    sxx = sum((p[0] - mx) ** 2 for p in pts)
+    sxy = sum((p[0] - mx) * (p[1] - my) for p in pts)
+    k = sxy / sxx
+    return k, my - k * mx
+
+
+def scene_family(name):
+    """'soup-1000' -> 'soup', 'spd-tetra-3' -> 'spd-tetra': the scene without its size."""
+    return re.sub(r"-\d+$", "", name)
+
+
+def load_json(path):
+    with open(path, "r", encoding="utf-8") as f:
+        return json.load(f)
+
+
+class Entry:
+    """One Google Benchmark entry `kind/scene/accel[/rays]`."""
+
+    def __init__(self, raw):
+        self.raw = raw
+        self.name = raw.get("run_name") or raw.get("name", "")
+        parts = self.name.split("/")
+        # Google Benchmark appends /real_time etc. to the name; they are not ours.
+        while parts and parts[-1] in ("real_time", "process_time", "manual_time"):
+            parts.pop()
+        self.kind = parts[0] if parts else ""
+        self.scene = parts[1] if len(parts) > 1 else ""
+        self.accel = parts[2] if len(parts) > 2 else ""
+        self.rays = parts[3] if len(parts) > 3 else None
+        self.error = None
+        if raw.get("error_occurred"):
+            self.error = raw.get("error_message") or "error (no message)"
+
+    def counter(self, key):
+        """The counter's value, or None when absent or the run failed (no timing then)."""
+        if self.error is not None:
+            return None
+        v = self.raw.get(key)
+        return v if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+class BenchFile:
+    """One `accelbench bench` output: its entries, scenes and pairs."""
+
+    def __init__(self, path):
+        self.path = path
+        self.name = os.path.basename(path)
+        data = load_json(path)
+        self.context = data.get("context", {}) or {}
+        self.meta = data.get("accelbench", {}) or {}
+        self.config = self.meta.get("config", {}) or {}
+        self.provenance = self.meta.get("provenance", {}) or {}
+        self.scenes = list(self.meta.get("scenes", []) or [])
+        self.pairs = {}
+        self.accels = []  # in the order the bench ran them
+        for p in self.meta.get("pairs", []) or []:
+            key = (p.get("scene", ""), p.get("accel", ""))
+            self.pairs[key] = p
+            if key[1] not in self.accels:
+                self.accels.append(key[1])
+        self.entries = {}
+        means = {}
+        for raw in data.get("benchmarks", []) or []:
+            e = Entry(raw)
+            if e.kind not in BENCH_KINDS:
+                continue
+            key = (e.kind, e.scene, e.accel, e.rays)
+            if raw.get("run_type") == "aggregate":
+                # With repetitions, the mean stands for the pair; other aggregates are ignored.
+                if raw.get("aggregate_name") == "mean":
+                    means[key] = e
+                continue
+            self.entries.setdefault(key, e)
+            if e.accel not in self.accels:
+                self.accels.append(e.accel)
+        self.entries.update(means)
+        known = {s.get("name") for s in self.scenes}
+        for (_, scene, _, _) in list(self.entries):
+            if scene not in known:
+                self.scenes.append({"name": scene})
+                known.add(scene)
+
+    def ray_classes(self, scene):
+        """Ray classes measured for a scene, in the configured order."""
+        order = list(self.config.get("ray_classes", []) or [])
+        found = [k[3] for k in self.entries if k[1] == scene and k[3] is not None]
+        for s in self.scenes:
+            if s.get("name") == scene:
+                found += list((s.get("ray_classes") or {}).keys())
+        out = [c for c in order if c in found]
+        for c in found:
+            if c not in out:
+                out.append(c)
+        return out
+
+    def scene_accels(self, scene):
+        return [a for a in self.accels
+                if (scene, a) in self.pairs
+                or any(k[1] == scene and k[2] == a for k in self.entries)]
+
+    def entry(self, kind, scene, accel, rays=None):
+        return self.entries.get((kind, scene, accel, rays))
+
+    def status(self, scene, accel):
+        """(state, message): state is 'ok', 'failed', 'skipped' or 'missing'."""
+        p = self.pairs.get((scene, accel))
+        if p is not None and p.get("skipped"):
+            return "skipped", str(p["skipped"])
+        if p is not None and p.get("check_ok") is False:
+            return "failed", str(p.get("check_message") or "pre-check failed")
+        for k, e in self.entries.items():
+            if k[1] == scene and k[2] == accel and e.error is not None:
+                return "failed", e.error
+        if p is None and not any(k[1] == scene and k[2] == accel for k in self.entries):
+            return "missing", NOT_MEASURED
+        return "ok", ""
+
+    def value(self, kind, scene, accel, rays, key):
+        """A counter of a pair that passed its pre-check, else None."""
+        if self.status(scene, accel)[0] != "ok":
+            return None
+        e = self.entry(kind, scene, accel, rays)
+        return e.counter(key) if e is not None else None
+
+    def scene_info(self, scene):
+        for s in self.scenes:
+            if s.get("name") == scene:
+                return s
+        return {}
+
+
+class ResultDir:
+    """Everything found in a result directory; absent parts are empty, never made up."""
+
+    def __init__(self, root):
+        self.root = os.path.abspath(root)
+        res = os.path.join(self.root, "results")
+        self.problems = []  # files that exist but could not be read
+        self.bench = self._load_bench(sorted(glob.glob(os.path.join(res, "bench-*.json"))))
+        self.scaling = self._load_bench(
+            sorted(glob.glob(os.path.join(res, "scaling", "bench-*.json"))))
+        self.crosscheck = None
+        cc = os.path.join(res, "crosscheck.json")
+        if os.path.exists(cc):
+            try:
+                self.crosscheck = load_json(cc)
+            except (OSError, ValueError) as e:
+                self.problems.append("%s: %s" % (cc, e))
+        self.sections = []
+        for path in sorted(glob.glob(os.path.join(res, "sections", "*.json"))):
+            try:
+                self.sections.append((path, load_json(path)))
+            except (OSError, ValueError) as e:
+                self.problems.append("%s: %s" % (path, e))
+        self.images = {}
+        for path in sorted(glob.glob(os.path.join(self.root, "images", "*.png"))):
+            self.images[os.path.splitext(os.path.basename(path))[0]] = path
+        self.heatmaps = {}  # scene -> accel -> metric -> path
+        for path in sorted(glob.glob(os.path.join(self.root, "heatmaps", "*.npy"))):
+            parts = os.path.basename(path)[:-4].rsplit("--", 2)
+            if len(parts) == 3:
+                scene, accel, metric = parts
+                self.heatmaps.setdefault(scene, {}).setdefault(accel, {})[metric] = path
+
+    def _load_bench(self, paths):
+        out = []
+        for p in paths:
+            try:
+                out.append(BenchFile(p))
+            except (OSError, ValueError, AttributeError, TypeError) as e:
+                self.problems.append("%s: %s" % (p, e))
+        return out

@@ -1,0 +1,125 @@
+"""A tiny document model written twice: as Markdown (report.md) and as static HTML
+(index.html, no scripts, no external resources). Both come from the same blocks, so the
+numbers in the two files are the same strings.
+"""
+
+import html
+import re
+
+
+class Document:
+    def __init__(self, title):
+        self.title = title
+        self.blocks = []
+
+    def heading(self, level, text):
+        self.blocks.append(("h", level, text))
+
+    def para(self, text):
+        self.blocks.append(("p", text))
+
+    def items(self, lines):
+        if lines:
+            self.blocks.append(("list", list(lines)))
+
+    def table(self, key, columns, rows):
+        """`key` names the table in a Markdown comment, so tests and scripts can find it."""
+        self.blocks.append(("table", key, [str(c) for c in columns],
+                            [[str(c) for c in r] for r in rows]))
+
+    def image(self, path, caption):
+        """`path` is relative to the output directory."""
+        self.blocks.append(("img", path, caption))
+
+    # Markdown ------------------------------------------------------------------------------
+
+    def markdown(self):
+        out = ["# " + self.title, ""]
+        for b in self.blocks:
+            if b[0] == "h":
+                out += ["#" * (b[1] + 1) + " " + b[2], ""]
+            elif b[0] == "p":
+                out += [b[1], ""]
+            elif b[0] == "list":
+                out += ["- " + _md_inline(x) for x in b[1]] + [""]
+            elif b[0] == "table":
+                _, key, cols, rows = b
+                out.append("<!-- table: %s -->" % key)
+                out.append("| " + " | ".join(_md_cell(c) for c in cols) + " |")
+                out.append("|" + "|".join("---" for _ in cols) + "|")
+                for r in rows:
+                    out.append("| " + " | ".join(_md_cell(c) for c in r) + " |")
+                out.append("")
+            elif b[0] == "img":
+                out += ["![%s](%s)" % (_md_inline(b[2]).replace("]", ")"), b[1]), ""]
+        return "\n".join(out) + "\n"
+
+    # HTML ----------------------------------------------------------------------------------
+
+    def html(self):
+        e = html.escape
+        out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+               "<title>%s</title>" % e(self.title), "<style>", _CSS, "</style></head><body>",
+               "<h1>%s</h1>" % e(self.title)]
+        toc = [(i, b[2]) for i, b in enumerate(self.blocks) if b[0] == "h" and b[1] == 1]
+        if toc:
+            out.append('<nav><ul>' + "".join('<li><a href="#s%d">%s</a></li>' % (i, e(t))
+                                             for i, t in toc) + "</ul></nav>")
+        for i, b in enumerate(self.blocks):
+            if b[0] == "h":
+                out.append('<h%d id="s%d">%s</h%d>' % (b[1] + 1, i, e(b[2]), b[1] + 1))
+            elif b[0] == "p":
+                out.append("<p>%s</p>" % e(b[1]))
+            elif b[0] == "list":
+                out.append("<ul>" + "".join("<li>%s</li>" % e(x) for x in b[1]) + "</ul>")
+            elif b[0] == "table":
+                _, key, cols, rows = b
+                out.append('<div class="scroll"><table data-key="%s">' % e(key))
+                out.append("<tr>" + "".join("<th>%s</th>" % e(c) for c in cols) + "</tr>")
+                for r in rows:
+                    out.append("<tr>" + "".join(_html_cell(c) for c in r) + "</tr>")
+                out.append("</table></div>")
+            elif b[0] == "img":
+                out.append('<figure><a href="%s"><img src="%s" alt="%s"></a>'
+                           "<figcaption>%s</figcaption></figure>"
+                           % (e(b[1]), e(b[1]), e(b[2]), e(b[2])))
+        out.append("</body></html>")
+        return "\n".join(out) + "\n"
+
+
+_CSS = """
+body { font-family: sans-serif; margin: 2em; max-width: 110em; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em 0; font-size: 0.9em; }
+th, td { border: 1px solid #bbb; padding: 0.2em 0.5em; text-align: right; }
+th { background: #eee; }
+td.text { text-align: left; }
+td.failed { background: #fdd; color: #900; font-weight: bold; text-align: left; }
+td.skipped { background: #eee; color: #666; text-align: left; }
+div.scroll { overflow-x: auto; }
+figure { display: inline-block; margin: 0.5em; vertical-align: top; }
+img { max-width: 100%; border: 1px solid #ccc; }
+figcaption { font-size: 0.85em; color: #444; }
+"""
+
+_NUMBER = re.compile(r"^-?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$|^-?inf$|^nan$")
+
+
+def _html_cell(text):
+    if text.startswith("FAILED"):
+        cls = "failed"
+    elif text.startswith("skipped"):
+        cls = "skipped"
+    elif _NUMBER.match(text):
+        cls = ""
+    else:
+        cls = "text"
+    attr = ' class="%s"' % cls if cls else ""
+    return "<td%s>%s</td>" % (attr, html.escape(text))
+
+
+def _md_inline(text):
+    return str(text).replace("\n", " ")
+
+
+def _md_cell(text):
+    return _md_inline(text).replace("|", "\\|")

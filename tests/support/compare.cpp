@@ -1,0 +1,435 @@
+#include "support/compare.h"
+
+#include "support/test_support.h"
+
+#include "core/errors.h"
+
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <sstream>
+
+namespace accelbench::test {
+
+namespace {
+
+constexpr double kUlps = 64.0;               // t tolerance for baselines, in ulp of the magnitude
+constexpr double kDiagonalFraction = 1e-6;   // plus this fraction of the scene diagonal
+constexpr double kGrazingCosine = 1e-3;      // |cos(ray, normal)| below this is grazing
+constexpr double kNearOriginFraction = 1e-4; // hits this close to the origin (of the diagonal)
+
+uint32_t bits(float x) {
+    uint32_t b;
+    std::memcpy(&b, &x, sizeof b);
+    return b;
+}
+
+double ulp(double magnitude) {
+    const float m = float(std::fabs(magnitude));
+    if (!std::isfinite(m)) return kInf;
+    return double(next_up(m)) - double(m);
+}
+
+double diagonal(const PrimitiveSet& prims) {
+    const Vec3f e = prims.total_bounds().extent();
+    return glm::length(Vec3d(e));
+}
+
+double max_abs(const Vec3f& v) {
+    return std::max({std::fabs(double(v.x)), std::fabs(double(v.y)), std::fabs(double(v.z))});
+}
+
+Vec3d point_at(const Ray& r, float t) {
+    return Vec3d(r.origin) + double(t) * Vec3d(r.direction);
+}
+
+// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Vec3d closest_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    const Vec3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) return a;
+    const Vec3d bp = p - b;
+    const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+    const Vec3d cp = p - c;
+    const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+        return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+    const double denom = va + vb + vc;
+    if (denom == 0.0) { // degenerate triangle: nearest of its three edges
+        auto seg = [&](const Vec3d& s0, const Vec3d& s1) {
+            const Vec3d e = s1 - s0;
+            const double ee = glm::dot(e, e);
+            const double t = ee > 0.0 ? std::clamp(glm::dot(p - s0, e) / ee, 0.0, 1.0) : 0.0;
+            return s0 + t * e;
+        };
+        Vec3d best = seg(a, b);
+        for (const Vec3d& q : {seg(b, c), seg(c, a)})
+            if (glm::length(q - p) < glm::length(best - p)) best = q;
+        return best;
+    }
+    return a + ab * (vb / denom) + ac * (vc / denom);
+}
+
+double distance_to_segment(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
+    const Vec3d e = b - a;
+    const double ee = glm::dot(e, e);
+    const double t = ee > 0.0 ? std::clamp(glm::dot(p - a, e) / ee, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + t * e));
+}
+
+// |cos| of the angle between the ray and the surface normal of primitive i at p.
+double abs_cosine(const PrimitiveSet& prims, uint32_t i, const Ray& ray, const Vec3d& p) {
+    Vec3d n(0.0);
+    switch (prims.kind(i)) {
+    case PrimKind::Triangle: {
+        const TriangleData& t = prims.triangle(i);
+        n = glm::cross(Vec3d(t.v1) - Vec3d(t.v0), Vec3d(t.v2) - Vec3d(t.v0));
+        break;
+    }
+    case PrimKind::Sphere:
+        n = p - Vec3d(prims.sphere(i).center);
+        break;
+    case PrimKind::Cone: {
+        Hit h;
+        h.prim = i;
+        h.t = 0.0f;
+        Ray at = ray;
+        at.origin = Vec3f(p);
+        n = Vec3d(prims.surface(at, h).geometric_normal);
+        break;
+    }
+    }
+    const double nl = glm::length(n), dl = glm::length(Vec3d(ray.direction));
+    if (!(nl > 0.0) || !(dl > 0.0)) return 0.0;
+    return std::fabs(glm::dot(n, Vec3d(ray.direction))) / (nl * dl);
+}
+
+/// A direction with a non-zero component below 1e-20 in magnitude (denormal or nearly so):
+/// baselines deviate there (HARD_CASES.md, facts about the baselines).
+bool tiny_direction(const Vec3f& d) {
+    for (int k = 0; k < 3; ++k)
+        if (d[k] != 0.0f && std::fabs(d[k]) < 1e-20f) return true;
+    return std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)}) < 1e-20f;
+}
+
+} // namespace
+
+TraceRecord trace(const Accelerator& accel, const Ray& ray, TraversalStats* stats) {
+    TraceRecord rec;
+    rec.ray_after = ray;
+    rec.returned = accel.intersect(rec.ray_after, rec.hit, stats);
+    rec.occluded = accel.occluded(ray, stats);
+    return rec;
+}
+
+std::vector<TraceRecord> trace_all(const Accelerator& accel, const std::vector<Ray>& rays) {
+    std::vector<TraceRecord> out;
+    out.reserve(rays.size());
+    for (const Ray& r : rays) out.push_back(trace(accel, r));
+    return out;
+}
+
+bool same_bits(float a, float b) {
+    return bits(a) == bits(b);
+}
+
+bool same_bits(const Hit& a, const Hit& b) {
+    return a.prim == b.prim && same_bits(a.t, b.t) && same_bits(a.u, b.u) && same_bits(a.v, b.v);
+}
+
+bool same_bits(const Ray& a, const Ray& b) {
+    for (int k = 0; k < 3; ++k)
+        if (!same_bits(a.origin[k], b.origin[k]) || !same_bits(a.direction[k], b.direction[k]))
+            return false;
+    return same_bits(a.tmin, b.tmin) && same_bits(a.tmax, b.tmax) && same_bits(a.time, b.time);
+}
+
+double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t) {
+    const double magnitude =
+        std::max(max_abs(ray.origin), std::fabs(double(t)) * max_abs(ray.direction));
+    return kUlps * ulp(magnitude) + kDiagonalFraction * diagonal(prims);
+}
+
+double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p) {
+    switch (prims.kind(i)) {
+    case PrimKind::Triangle: {
+        const TriangleData& t = prims.triangle(i);
+        return glm::length(p - closest_on_triangle(p, Vec3d(t.v0), Vec3d(t.v1), Vec3d(t.v2)));
+    }
+    case PrimKind::Sphere: {
+        const SphereData& s = prims.sphere(i);
+        return std::fabs(glm::length(p - Vec3d(s.center)) - std::fabs(double(s.radius)));
+    }
+    case PrimKind::Cone: {
+        const ConeData& c = prims.cone(i);
+        const Vec3d base(c.base);
+        Vec3d w = Vec3d(c.apex) - base;
+        const double height = glm::length(w);
+        if (!(height > 0.0)) return glm::length(p - base);
+        w /= height;
+        const Vec3d q = p - base;
+        const double h = glm::dot(q, w);
+        const double radial = glm::length(q - h * w);
+        const double slope = (double(c.apex_radius) - double(c.base_radius)) / height;
+        if (h >= 0.0 && h <= height)
+            return std::fabs(radial - (c.base_radius + slope * h)) / std::sqrt(1.0 + slope * slope);
+        const double hc = std::clamp(h, 0.0, height);
+        const double rc = c.base_radius + slope * hc;
+        return std::hypot(h - hc, radial - rc);
+    }
+    }
+    return kInf;
+}
+
+double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p) {
+    switch (prims.kind(i)) {
+    case PrimKind::Triangle: {
+        const TriangleData& t = prims.triangle(i);
+        const Vec3d a(t.v0), b(t.v1), c(t.v2);
+        return std::min({distance_to_segment(p, a, b), distance_to_segment(p, b, c),
+                         distance_to_segment(p, c, a)});
+    }
+    case PrimKind::Sphere:
+        return kInf;
+    case PrimKind::Cone: {
+        const ConeData& c = prims.cone(i);
+        const Vec3d base(c.base);
+        Vec3d w = Vec3d(c.apex) - base;
+        const double height = glm::length(w);
+        if (!(height > 0.0)) return 0.0;
+        const double h = glm::dot(p - base, w / height);
+        return std::min(std::fabs(h), std::fabs(height - h));
+    }
+    }
+    return kInf;
+}
+
+HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& ref,
+                           const Hit& other, bool exact) {
+    HitComparison out;
+    if (!ref.valid() && !other.valid()) {
+        out.classification = "identical";
+        return out;
+    }
+    if (ref.valid() && other.valid() && same_bits(ref, other)) {
+        out.classification = "identical";
+        return out;
+    }
+    const double diag = diagonal(prims);
+    auto near_origin = [&](float t) {
+        return std::fabs(double(t)) * glm::length(Vec3d(ray.direction)) <=
+               kNearOriginFraction * diag + distance_tolerance(prims, ray, t);
+    };
+    if (ref.valid() && other.valid()) {
+        const double tol = distance_tolerance(prims, ray, std::max(ref.t, other.t));
+        const double tol_t = tol / max_abs(ray.direction);
+        const double dt = std::fabs(double(ref.t) - double(other.t));
+        if (ref.prim == other.prim) {
+            if (same_bits(ref.t, other.t))
+                out.classification = "uv-mismatch";
+            else if (dt <= tol_t)
+                out.classification = "t-tolerance";
+            else if (near_origin(ref.t) || near_origin(other.t))
+                out.classification = "near-origin";
+            else if (dt <= tol_t / std::max(abs_cosine(prims, ref.prim, ray, point_at(ray, ref.t)),
+                                            kGrazingCosine))
+                // t error grows as 1/|cos| for rays at small angles to the surface.
+                out.classification = "grazing";
+            else {
+                out.classification = "t-mismatch";
+                out.failure = true;
+            }
+            // Baselines compute their own barycentrics: only t matters for them.
+            if (out.classification == "uv-mismatch" && !exact) out.classification = "t-tolerance";
+        } else {
+            const Vec3d p_ref = point_at(ray, ref.t), p_other = point_at(ray, other.t);
+            if (dt <= tol_t && distance_to_primitive(prims, other.prim, p_ref) <= tol &&
+                distance_to_primitive(prims, ref.prim, p_other) <= tol)
+                out.classification = "tie";
+            else if (near_origin(ref.t) || near_origin(other.t))
+                out.classification = "near-origin";
+            else if (other.t > ref.t && distance_to_boundary(prims, ref.prim, p_ref) <= tol)
+                out.classification = "edge-miss"; // leaked through an edge, hit what is behind
+            else if (other.t < ref.t && distance_to_boundary(prims, other.prim, p_other) <= tol)
+                out.classification = "edge-hit";
+            else if (abs_cosine(prims, ref.prim, ray, p_ref) < kGrazingCosine ||
+                     abs_cosine(prims, other.prim, ray, p_other) < kGrazingCosine)
+                out.classification = "grazing";
+            else {
+                out.classification = "prim-mismatch";
+                out.failure = true;
+            }
+        }
+    } else {
+        // One hit, one miss: tolerated for baselines only at an edge, grazing or near the origin.
+        const Hit& h = ref.valid() ? ref : other;
+        const Vec3d p = point_at(ray, h.t);
+        const double tol = distance_tolerance(prims, ray, h.t);
+        const char* edge = ref.valid() ? "edge-miss" : "edge-hit";
+        if (distance_to_boundary(prims, h.prim, p) <= tol)
+            out.classification = edge;
+        else if (abs_cosine(prims, h.prim, ray, p) < kGrazingCosine)
+            out.classification = "grazing";
+        else if (near_origin(h.t))
+            out.classification = "near-origin";
+        else if (std::fabs(double(h.t) - double(ray.tmin)) <= tol / max_abs(ray.direction) ||
+                 std::fabs(double(h.t) - double(ray.tmax)) <= tol / max_abs(ray.direction))
+            out.classification = "interval-boundary"; // t at tmin or tmax: open vs closed
+        else if (tiny_direction(ray.direction))
+            out.classification = "tiny-direction";
+        else {
+            out.classification = ref.valid() ? "hit-vs-miss" : "miss-vs-hit";
+            out.failure = true;
+        }
+    }
+    if (exact) out.failure = true; // own accelerators: any bit difference fails
+    return out;
+}
+
+std::string classify_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& linear_hit,
+                          const Hit& other_hit, bool exact) {
+    return compare_hits(prims, ray, linear_hit, other_hit, exact).classification;
+}
+
+std::string CheckReport::summary() const {
+    std::ostringstream out;
+    out << rays << " rays: " << identical << " identical, " << tolerated << " tolerated, "
+        << failures << " failures";
+    for (const auto& [name, n] : classes) out << "; " << name << "=" << n;
+    for (const auto& line : failure_lines) out << "\n  FAIL " << line;
+    for (const auto& line : tolerated_lines) out << "\n  tolerated " << line;
+    return out.str();
+}
+
+CheckReport check_rays(const Accelerator& accel, const PrimitiveSet& prims,
+                       const std::vector<Ray>& rays, const std::vector<TraceRecord>& reference,
+                       size_t max_lines) {
+    ACCELBENCH_CHECK_OP(rays.size(), ==, reference.size());
+    CheckReport report;
+    const bool exact = accel.exact();
+    for (size_t i = 0; i < rays.size(); ++i) {
+        const Ray& ray = rays[i];
+        const TraceRecord& ref = reference[i];
+        const TraceRecord rec = trace(accel, ray);
+        std::vector<std::string> problems;
+
+        // The contract, whichever accelerator.
+        if (rec.returned != rec.hit.valid()) problems.push_back("contract:return-value");
+        if (rec.returned) {
+            Ray expected = ray;
+            expected.tmax = rec.hit.t;
+            if (!same_bits(rec.ray_after, expected)) problems.push_back("contract:tmax-update");
+            if (!(rec.hit.t >= ray.tmin && rec.hit.t <= ray.tmax) || !std::isfinite(rec.hit.u) ||
+                !std::isfinite(rec.hit.v))
+                problems.push_back("contract:hit-outside-interval-or-nan");
+        } else {
+            if (!same_bits(rec.ray_after, ray)) problems.push_back("contract:ray-changed-on-miss");
+            if (!ray_is_valid(ray) && !same_bits(rec.hit, Hit{}))
+                problems.push_back("contract:hit-changed-on-invalid-ray");
+        }
+        TraversalStats stats;
+        const TraceRecord with_stats = trace(accel, ray, &stats);
+        if (with_stats.returned != rec.returned || !same_bits(with_stats.hit, rec.hit) ||
+            with_stats.occluded != rec.occluded)
+            problems.push_back("contract:stats-pointer-changes-result");
+
+        const HitComparison cmp = compare_hits(prims, ray, ref.hit, rec.hit, exact);
+        if (cmp.failure) problems.push_back(cmp.classification);
+        if (exact) {
+            if (rec.occluded != ref.returned) problems.push_back("occluded-mismatch");
+        } else if (rec.occluded != ref.returned && rec.occluded != rec.returned) {
+            // Beyond ~1e18 (Embree's FLT_LARGE) baselines' double-precision constructions are
+            // not trusted for any-hit queries: reported as a deviation, not a failure.
+            const Bounds3f& b = prims.total_bounds();
+            if (std::max(max_abs(b.lo), max_abs(b.hi)) > 1e18)
+                report.classes["huge-coordinates"] += 1;
+            else
+                problems.push_back("occluded-mismatch");
+        }
+
+        ++report.rays;
+        report.classes[cmp.classification] += 1;
+        std::ostringstream line;
+        if (!problems.empty() || cmp.classification != "identical") {
+            line << "#" << i << " " << describe(ray) << "\n    linear: " << describe(ref.hit)
+                 << "\n    accel:  " << describe(rec.hit) << " occluded=" << rec.occluded;
+            for (const Hit* h : {&ref.hit, &rec.hit})
+                if (h->valid() && prims.kind(h->prim) == PrimKind::Triangle) {
+                    const TriangleData& t = prims.triangle(h->prim);
+                    line << "\n    prim " << h->prim << ": " << hex(t.v0) << " " << hex(t.v1) << " "
+                         << hex(t.v2);
+                }
+        }
+        if (!problems.empty()) {
+            ++report.failures;
+            for (const auto& p : problems)
+                if (p != cmp.classification) report.classes[p] += 1;
+            if (report.failure_lines.size() < max_lines) {
+                std::string what;
+                for (const auto& p : problems) what += (what.empty() ? "" : ",") + p;
+                report.failure_lines.push_back(what + " " + line.str());
+            }
+        } else if (cmp.classification != "identical") {
+            ++report.tolerated;
+            if (report.tolerated_lines.size() < max_lines)
+                report.tolerated_lines.push_back(cmp.classification + " " + line.str());
+        } else {
+            ++report.identical;
+        }
+    }
+    return report;
+}
+
+CheckReport check_against_linear(const Accelerator& accel, const PrimitiveSet& prims,
+                                 const std::vector<Ray>& rays, size_t max_lines) {
+    const AcceleratorInstance linear = build("linear", prims);
+    return check_rays(accel, prims, rays, trace_all(*linear.accel, rays), max_lines);
+}
+
+std::string unsupported_reason(const std::string& name, const PrimitiveSet& prims) {
+    const AcceleratorEntry* entry = Registry::instance().find(name);
+    if (!entry) return "not registered";
+    std::string reason;
+    if (prims.count(PrimKind::Triangle) && !(entry->capabilities & kCapTriangles))
+        reason += " triangles";
+    if (prims.count(PrimKind::Sphere) && !(entry->capabilities & kCapSpheres)) reason += " spheres";
+    if (prims.count(PrimKind::Cone) && !(entry->capabilities & kCapCones)) reason += " cones";
+    return reason.empty() ? reason : "lacks capability:" + reason;
+}
+
+void for_each_accelerator(const PrimitiveSet& prims,
+                          const std::function<void(const std::string&, const Accelerator&)>& fn) {
+    for (const std::string& name : accelerator_names()) {
+        const std::string why = unsupported_reason(name, prims);
+        if (!why.empty()) {
+            WARN("skipping accelerator " << name << ": " << why);
+            continue;
+        }
+        INFO("accelerator " << name);
+        AcceleratorInstance inst = build(name, prims);
+        fn(name, *inst.accel);
+    }
+}
+
+void check_all_against_linear(const PrimitiveSet& prims, const std::vector<Ray>& rays,
+                              const std::string& context) {
+    const AcceleratorInstance linear = build("linear", prims);
+    const std::vector<TraceRecord> reference = trace_all(*linear.accel, rays);
+    for_each_accelerator(prims, [&](const std::string& name, const Accelerator& accel) {
+        const CheckReport report = check_rays(accel, prims, rays, reference);
+        INFO(context << " | accelerator " << name << ": " << report.summary());
+        if (report.tolerated)
+            WARN(context << " | " << name << ": " << report.tolerated
+                         << " tolerated baseline differences");
+        CHECK(report.failures == 0);
+    });
+}
+
+} // namespace accelbench::test

@@ -1,0 +1,474 @@
+#!/usr/bin/env python3
+"""Tests of the report generator (reports/make_report.py) on the small result directory
+tests/report/data (made by tests/report/make_test_data.py with the real accelbench).
+
+Run: /usr/bin/python3 tests/test_report.py [--data DIR] [--keep]
+Each check prints PASS/FAIL; the last line is "N passed, M failed"; exit 1 on any failure.
+The table checks read the JSON directly (not through the report's loader) and compare every
+cell of the Markdown tables with the value it stands for.
+"""
+
+import argparse
+import glob
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import traceback
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+SCRIPT = os.path.join(ROOT, "reports", "make_report.py")
+sys.dont_write_bytecode = True  # keep the source tree free of __pycache__
+sys.path.insert(0, os.path.join(ROOT, "reports"))
+
+from report_data import fit_power_law, fmt  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+
+# Helpers ---------------------------------------------------------------------------------------
+
+def run_report(data_dir, out_dir=None):
+    cmd = [sys.executable, SCRIPT, data_dir] + (["--out", out_dir] if out_dir else [])
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise AssertionError("make_report failed (%d): %s\n%s" % (p.returncode, " ".join(cmd),
+                                                                  p.stderr))
+    return p
+
+
+def parse_tables(markdown):
+    """{key: (columns, rows)} of the tables announced by '<!-- table: KEY -->'."""
+    tables = {}
+    lines = markdown.split("\n")
+    for i, line in enumerate(lines):
+        m = re.match(r"^<!-- table: (.*) -->$", line)
+        if not m:
+            continue
+        body = []
+        for row in lines[i + 1:]:
+            if not row.startswith("|"):
+                break
+            cells = [c.strip().replace("\\|", "|")
+                     for c in re.split(r"(?<!\\)\|", row.strip())[1:-1]]
+            body.append(cells)
+        assert m.group(1) not in tables, "duplicate table key " + m.group(1)
+        tables[m.group(1)] = (body[0], body[2:])
+    return tables
+
+
+def same_number(cell, value, where):
+    """The cell is the report's formatting of `value`, and parses back to it (4 digits)."""
+    assert value is not None, "%s: no JSON value for cell %r" % (where, cell)
+    assert cell == fmt(value), "%s: cell %r, expected %r (from %r)" % (where, cell, fmt(value),
+                                                                      value)
+    got = float(cell)
+    assert abs(got - value) <= 5e-4 * abs(value) + 1e-12, "%s: %r vs %r" % (where, cell, value)
+
+
+def is_number(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def bench_files(data_dir, sub=""):
+    return sorted(glob.glob(os.path.join(data_dir, "results", sub, "bench-*.json")))
+
+
+def entries_by_name(raw):
+    return {b["name"]: b for b in raw["benchmarks"]}
+
+
+def pair_state(raw, scene, accel):
+    for p in raw["accelbench"]["pairs"]:
+        if p["scene"] == scene and p["accel"] == accel:
+            if p.get("skipped"):
+                return "skipped"
+            return "ok" if p.get("check_ok") else "failed"
+    return "missing"
+
+
+def row_map(columns, rows, *key_columns):
+    idx = [columns.index(k) for k in key_columns]
+    return {tuple(r[i] for i in idx): dict(zip(columns, r)) for r in rows}
+
+
+# The checks ------------------------------------------------------------------------------------
+
+class Checks:
+    def __init__(self, data_dir, work):
+        self.data = data_dir
+        self.work = work
+        self.out = os.path.join(work, "out")
+        run_report(data_dir, self.out)
+        with open(os.path.join(self.out, "report.md"), encoding="utf-8") as f:
+            self.md = f.read()
+        with open(os.path.join(self.out, "index.html"), encoding="utf-8") as f:
+            self.html = f.read()
+        self.tables = parse_tables(self.md)
+
+    def test_outputs_exist(self):
+        for name in ("index.html", "report.md"):
+            path = os.path.join(self.out, name)
+            assert os.path.getsize(path) > 1000, path + " is missing or nearly empty"
+        assert self.html.lstrip().startswith("<!DOCTYPE html>")
+        assert glob.glob(os.path.join(self.out, "plots", "*.png")), "no plots written"
+
+    def test_every_referenced_image_exists(self):
+        html_refs = re.findall(r'<img src="([^"]+)"', self.html)
+        md_refs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", self.md)
+        assert len(html_refs) >= 8, "only %d images in index.html" % len(html_refs)
+        assert sorted(html_refs) == sorted(md_refs), "HTML and Markdown show different images"
+        for ref in html_refs + md_refs:
+            assert not os.path.isabs(ref) and "://" not in ref, "non-relative link " + ref
+            path = os.path.join(self.out, ref)
+            assert os.path.isfile(path), "referenced image missing: " + ref
+            with open(path, "rb") as f:
+                assert f.read(8) == b"\x89PNG\r\n\x1a\n", ref + " is not a PNG"
+        # The rendered images and the heatmap / difference figures are among them.
+        for name in os.listdir(os.path.join(self.data, "images")):
+            assert "images/" + name in html_refs, "rendered image not shown: " + name
+        assert any("heatmap-diff" in r for r in html_refs), "no difference heatmap"
+
+    def test_html_is_self_contained(self):
+        assert "<script" not in self.html.lower()
+        for attr in re.findall(r'(?:src|href)="([^"]+)"', self.html):
+            assert "://" not in attr and not attr.startswith("/"), "external link " + attr
+
+    def test_throughput_tables_equal_json(self):
+        checked = 0
+        for path in bench_files(self.data):
+            raw = json.load(open(path))
+            ents = entries_by_name(raw)
+            for scene in raw["accelbench"]["scenes"]:
+                s = scene["name"]
+                cols, rows = self.tables["throughput file=%s scene=%s" % (os.path.basename(path),
+                                                                         s)]
+                for r in rows:
+                    row = dict(zip(cols, r))
+                    accel = row["Accelerator"]
+                    if pair_state(raw, s, accel) != "ok":
+                        continue
+                    for col, cell in row.items():
+                        m = re.match(r"^(\w+) (closest hit|occlusion) (Mrays/s|vs Embree)$", col)
+                        if not m:
+                            continue
+                        kind = "trace" if m.group(2) == "closest hit" else "occluded"
+                        v = ents["%s/%s/%s/%s" % (kind, s, accel, m.group(1))]["Mrays_per_s"]
+                        if m.group(3) == "vs Embree":
+                            v /= ents["%s/%s/embree/%s" % (kind, s, m.group(1))]["Mrays_per_s"]
+                        same_number(cell, v, "%s %s %s" % (s, accel, col))
+                        checked += 1
+        assert checked >= 20, "only %d throughput cells checked" % checked
+
+    def test_build_and_work_tables_equal_json(self):
+        checked = 0
+        build_cols = {"Build ms": "build_ms", "Bytes": "bytes", "Bytes/prim": "bytes_per_prim",
+                      "Nodes": "nodes", "Depth": "depth", "Refs/prim": "refs_per_prim",
+                      "SAH cost": "sah_cost"}
+        work_cols = {"Steps/ray (closest hit)": ("trace", "traversal_steps_per_ray"),
+                     "Tests/ray (closest hit)": ("trace", "intersection_tests_per_ray"),
+                     "Leaves/ray (closest hit)": ("trace", "leaves_per_ray"),
+                     "Steps/ray (occlusion)": ("occluded", "traversal_steps_per_ray"),
+                     "Tests/ray (occlusion)": ("occluded", "intersection_tests_per_ray")}
+        for path in bench_files(self.data):
+            raw = json.load(open(path))
+            ents = entries_by_name(raw)
+            pairs = {(p["scene"], p["accel"]): p for p in raw["accelbench"]["pairs"]}
+            for scene in raw["accelbench"]["scenes"]:
+                s = scene["name"]
+                key = "file=%s scene=%s" % (os.path.basename(path), s)
+                cols, rows = self.tables["build " + key]
+                for r in rows:
+                    row = dict(zip(cols, r))
+                    a = row["Accelerator"]
+                    if pair_state(raw, s, a) != "ok":
+                        continue
+                    for col, counter in build_cols.items():
+                        same_number(row[col], ents["build/%s/%s" % (s, a)][counter],
+                                    "%s %s %s" % (s, a, col))
+                        checked += 1
+                    same_number(row["Leaves"], pairs[(s, a)]["info"]["leaves"], s + a)
+                cols, rows = self.tables["work " + key]
+                for r in rows:
+                    row = dict(zip(cols, r))
+                    a, c = row["Accelerator"], row["Ray class"]
+                    if pair_state(raw, s, a) != "ok":
+                        continue
+                    for col, (kind, counter) in work_cols.items():
+                        same_number(row[col], ents["%s/%s/%s/%s" % (kind, s, a, c)][counter],
+                                    "%s %s %s %s" % (s, a, c, col))
+                        checked += 1
+                cols, rows = self.tables["precheck " + key]
+                for r in rows:
+                    row = dict(zip(cols, r))
+                    check = pairs[(s, row["Accelerator"])]["check"][row["Ray class"]]
+                    for col in ("Rays", "Identical", "Classified", "Failed"):
+                        same_number(row[col], check[col.lower()], s + col)
+                        checked += 1
+        assert checked >= 50, "only %d build/work cells checked" % checked
+
+    def test_failed_pairs_show_no_timing(self):
+        failed = 0
+        for path in bench_files(self.data) + bench_files(self.data, "scaling"):
+            raw = json.load(open(path))
+            for p in raw["accelbench"]["pairs"]:
+                if p.get("skipped") or p.get("check_ok"):
+                    continue
+                s, a = p["scene"], p["accel"]
+                errs = [b for b in raw["benchmarks"]
+                        if b["name"].split("/")[1:3] == [s, a]]
+                assert errs and all(b.get("error_occurred") for b in errs), \
+                    "test data: failed pair %s/%s has timed entries" % (s, a)
+                failed += 1
+                tables = [("throughput", ("Accelerator",)), ("build", ("Accelerator", "Spec")),
+                          ("work", ("Accelerator", "Ray class"))]
+                if "scaling" in path:
+                    tables = []
+                    cols, rows = self.tables["scaling-data"]
+                    for r in rows:
+                        row = dict(zip(cols, r))
+                        if row["Scene"] == s and row["Accelerator"] == a:
+                            for col, cell in row.items():
+                                if col not in ("Family", "Scene", "N", "Accelerator", "Status"):
+                                    assert cell == "FAILED", (s, a, col, cell)
+                            assert row["Status"].startswith("FAILED: "), row["Status"]
+                for kind, keep in tables:
+                    cols, rows = self.tables["%s file=%s scene=%s" % (kind,
+                                                                     os.path.basename(path), s)]
+                    mine = [dict(zip(cols, r)) for r in rows if r[0] == a]
+                    assert mine, "failed pair %s/%s missing from the %s table" % (s, a, kind)
+                    for row in mine:
+                        for col, cell in row.items():
+                            if col in keep or col == "Status":
+                                continue
+                            assert cell == "FAILED" and not is_number(cell), \
+                                "failed pair %s/%s shows %r in %s:%s" % (s, a, cell, kind, col)
+                        if "Status" in row:
+                            assert row["Status"] == "FAILED: " + p["check_message"], row
+        assert failed >= 1, "the test data holds no failed pair, so this check proves nothing"
+        # The failure is visible in the HTML too.
+        assert 'class="failed">FAILED' in self.html
+
+    def test_skipped_pairs_are_said(self):
+        skipped = 0
+        for path in bench_files(self.data):
+            raw = json.load(open(path))
+            for p in raw["accelbench"]["pairs"]:
+                if not p.get("skipped"):
+                    continue
+                skipped += 1
+                cols, rows = self.tables["throughput file=%s scene=%s" % (
+                    os.path.basename(path), p["scene"])]
+                row = [dict(zip(cols, r)) for r in rows if r[0] == p["accel"]][0]
+                assert row["Status"] == "skipped: " + p["skipped"], row
+                assert not any(is_number(v) for k, v in row.items() if k != "Accelerator")
+        assert skipped >= 1, "the test data holds no skipped pair"
+
+    def test_provenance_and_scene_hashes(self):
+        cols, rows = self.tables["provenance"]
+        items = {}
+        for r in rows:
+            items.setdefault(r[0], []).append(r[1])
+        for path in bench_files(self.data):
+            raw = json.load(open(path))
+            prov = raw["accelbench"]["provenance"]
+            for label, key in (("git revision", "git_revision"), ("compiler", "compiler"),
+                               ("C++ flags", "cxx_flags"), ("CPU", "cpu"),
+                               ("CPU ISA", "cpu_isa")):
+                # Markdown cells are stripped of surrounding blanks.
+                assert prov[key].strip() in items[label], (label, prov[key], items[label])
+            assert fmt(raw["accelbench"]["config"]["seed"]) in items["seed"]
+            embree = [p["info"]["details"] for p in raw["accelbench"]["pairs"]
+                      if p["accel"] == "embree" and "info" in p]
+            for e in embree:
+                assert any(e in v for v in items["Embree (from its build details)"])
+            cols, rows = self.tables["scenes"]
+            by_scene = row_map(cols, rows, "File", "Scene")
+            for scene in raw["accelbench"]["scenes"]:
+                row = by_scene[("results/" + os.path.basename(path), scene["name"])]
+                assert row["Hash"] == scene["hash"]
+                same_number(row["Primitives"], scene["primitives"], scene["name"])
+
+    def test_crosscheck_table_equals_json(self):
+        cc = json.load(open(os.path.join(self.data, "results", "crosscheck.json")))
+        cols, rows = self.tables["crosscheck"]
+        checked = 0
+        for s in cc["scenes"]:
+            for r in s["results"]:
+                mine = [dict(zip(cols, x)) for x in rows
+                        if x[0] == s["scene"] and x[2] == r["accel"]
+                        and (r.get("skipped") or x[3] == r["class"])]
+                assert len(mine) == 1, (s["scene"], r)
+                row = mine[0]
+                if r.get("skipped"):
+                    assert row["Ray class"] == "skipped: " + r["skipped"]
+                    continue
+                same_number(row["Rays"], r["rays"], "crosscheck rays")
+                same_number(row["Identical"], r["identical"], "crosscheck identical")
+                same_number(row["Failed"], r["failed"], "crosscheck failed")
+                same_number(row["Classified"], sum(r["classified"].values()) * 1,
+                            "crosscheck classified")
+                for kind, n in r["classified"].items():
+                    assert "%s %s" % (kind, n) in row["Classified kinds"], row
+                checked += 1
+        assert checked >= 6, "only %d cross-check rows checked" % checked
+
+    def test_heatmap_table_equals_arrays(self):
+        checked = 0
+        for path in sorted(glob.glob(os.path.join(self.data, "heatmaps", "*.npy"))):
+            scene, accel, metric = os.path.basename(path)[:-4].rsplit("--", 2)
+            arr = np.load(path).astype(np.float64)
+            cols, rows = self.tables["heatmap scene=%s" % scene]
+            row = row_map(cols, rows, "Accelerator", "Quantity")[(accel, metric)]
+            same_number(row["Mean per pixel"], float(arr.mean()), path)
+            same_number(row["Max per pixel"], float(arr.max()), path)
+            assert row["Width"] == str(arr.shape[1]) and row["Height"] == str(arr.shape[0])
+            checked += 1
+        assert checked >= 4, "only %d heatmaps checked" % checked
+
+    def test_extra_sections_equal_json(self):
+        paths = sorted(glob.glob(os.path.join(self.data, "results", "sections", "*.json")))
+        assert paths, "test data has no extra section"
+        for path in paths:
+            sec = json.load(open(path))
+            stem = os.path.splitext(os.path.basename(path))[0]
+            cols, rows = self.tables["section:" + stem]
+            assert cols == sec["columns"]
+            assert len(rows) == len(sec["rows"])
+            for got, want in zip(rows, sec["rows"]):
+                for cell, v in zip(got, want):
+                    if isinstance(v, (int, float)) and not isinstance(v, bool):
+                        same_number(cell, v, stem)
+                    else:
+                        assert cell == str(v), (cell, v)
+            assert sec["title"] in self.md
+            if sec.get("plot"):
+                assert "plots/section-%s.png" % stem in self.md
+
+    def test_scaling_tables_equal_json(self):
+        cols, rows = self.tables["scaling-data"]
+        by = row_map(cols, rows, "Scene", "Accelerator")
+        checked = 0
+        for path in bench_files(self.data, "scaling"):
+            raw = json.load(open(path))
+            ents = entries_by_name(raw)
+            for scene in raw["accelbench"]["scenes"]:
+                for p in raw["accelbench"]["pairs"]:
+                    if p["scene"] != scene["name"] or not p.get("check_ok"):
+                        continue
+                    row = by[(scene["name"], p["accel"])]
+                    same_number(row["N"], scene["primitives"], "N")
+                    same_number(row["Build ms"],
+                                ents["build/%s/%s" % (scene["name"], p["accel"])]["build_ms"],
+                                "scaling build")
+                    checked += 1
+        assert checked >= 6, "only %d scaling rows checked" % checked
+        fcols, frows = self.tables["scaling-fit"]
+        assert any(is_number(r[fcols.index("Exponent")]) for r in frows)
+
+    def test_fitted_exponent_recovered(self):
+        # The fit itself, on exact power laws.
+        for k in (0.5, 1.0, 1.1, 2.0):
+            fit = fit_power_law([(n, 3.0 * n ** k) for n in (1e3, 1e4, 1e5, 1e6)])
+            assert abs(fit[0] - k) < 1e-9 and abs(math.exp(fit[1]) - 3.0) < 1e-6, (k, fit)
+        assert fit_power_law([(1000, 1.0)]) is None
+        # And end to end: a synthetic scaling set with build ~ N^1.1, time per ray ~ N^0.3,
+        # written in the real format (a real scaling file as template).
+        template = json.load(open(bench_files(self.data, "scaling")[0]))
+        base = os.path.join(self.work, "synthetic")
+        os.makedirs(os.path.join(base, "results", "scaling"))
+        accel = "bvh"
+        for n in (1000, 10000, 100000, 1000000):
+            raw = json.loads(json.dumps(template))
+            old = raw["accelbench"]["scenes"][0]["name"]
+            new = "soup-%d" % n
+            raw["accelbench"]["scenes"] = [dict(raw["accelbench"]["scenes"][0], name=new,
+                                                primitives=n)]
+            raw["accelbench"]["pairs"] = [dict(p, scene=new) for p in raw["accelbench"]["pairs"]
+                                          if p["scene"] == old and p["accel"] == accel]
+            benches = []
+            for b in raw["benchmarks"]:
+                parts = b["name"].split("/")
+                if parts[1] != old or parts[2] != accel:
+                    continue
+                b = dict(b, name="/".join([parts[0], new] + parts[2:]))
+                b.pop("run_name", None)
+                if parts[0] == "build":
+                    b["build_ms"] = 2e-4 * n ** 1.1
+                else:
+                    b["Mrays_per_s"] = 1.0 / (0.05 * n ** 0.3)
+                benches.append(b)
+            raw["benchmarks"] = benches
+            with open(os.path.join(base, "results", "scaling", "bench-%s.json" % new), "w") as f:
+                json.dump(raw, f)
+        out = os.path.join(self.work, "synthetic-out")
+        run_report(base, out)
+        tables = parse_tables(open(os.path.join(out, "report.md")).read())
+        cols, rows = tables["scaling-fit"]
+        fits = {r[cols.index("Quantity")]: float(r[cols.index("Exponent")]) for r in rows
+                if r[cols.index("Family")] == "soup" and r[cols.index("Accelerator")] == accel}
+        assert abs(fits["build time (ms)"] - 1.1) < 1e-3, fits
+        per_ray = [v for q, v in fits.items() if "time per ray" in q]
+        assert per_ray and all(abs(v - 0.3) < 1e-3 for v in per_ray), fits
+        legend_plots = glob.glob(os.path.join(out, "plots", "scaling-soup-build*.png"))
+        assert legend_plots, "no build scaling plot"
+
+    def test_missing_data_is_said(self):
+        empty = os.path.join(self.work, "empty")
+        os.makedirs(empty)
+        run_report(empty)  # OUTDIR defaults to DIR
+        md = open(os.path.join(empty, "report.md")).read()
+        for what in ("results/bench-*.json", "results/scaling/bench-*.json",
+                     "results/crosscheck.json", "images/*.png", "heatmaps/*.npy"):
+            assert "not measured: no %s" % what in md, what
+        assert os.path.exists(os.path.join(empty, "index.html"))
+
+    def test_formatting_rule(self):
+        cases = [(3, "3"), (1.0, "1"), (0.5, "0.5"), (12.34567, "12.35"),
+                 (123456.78, "123456.8"), (None, "not measured"), (True, "yes"),
+                 (1e-7, "1e-07"), (2.5e20, "2.5e+20"), (float("nan"), "nan")]
+        for v, want in cases:
+            assert fmt(v) == want, (v, fmt(v), want)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", default=os.path.join(HERE, "report", "data"))
+    ap.add_argument("--keep", action="store_true", help="keep the temporary directory")
+    args = ap.parse_args()
+    work = tempfile.mkdtemp(prefix="accelbench-report-test-")
+    passed = failed = 0
+    try:
+        checks = Checks(os.path.abspath(args.data), work)
+    except Exception:
+        traceback.print_exc()
+        print("0 passed, 1 failed (the report could not be built; output in %s)" % work)
+        return 1
+    for name in sorted(n for n in dir(checks) if n.startswith("test_")):
+        try:
+            getattr(checks, name)()
+            passed += 1
+            print("PASS", name)
+        except Exception:
+            failed += 1
+            print("FAIL", name)
+            traceback.print_exc()
+    if failed or args.keep:
+        print("output kept in", work)
+    else:
+        shutil.rmtree(work, ignore_errors=True)
+    print("%d passed, %d failed" % (passed, failed))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
