@@ -11,6 +11,7 @@ add_library(accelbench_app_support STATIC app.cpp)
 target_link_libraries(accelbench_app_support PUBLIC accelbench_accel_api nlohmann_json::nlohmann_json)
 target_compile_definitions(accelbench_app_support PRIVATE
   ACCELBENCH_GIT_REVISION="${ACCELBENCH_GIT_REVISION}"
+  ACCELBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ACCELBENCH_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}} -ffp-contract=off")
 
 add_executable(accelbench main.cpp basic_commands.cpp crosscheck.cpp bench_command.cpp

@@ -2,6 +2,7 @@
 
 #include "core/errors.h"
 
+#include <cstdio>
 #include <fstream>
 #include <thread>
 #include <unistd.h>
@@ -67,10 +68,28 @@ static std::string cpu_isa() {
     return isa.empty() ? "unknown" : isa;
 }
 
+/// The source tree's revision now (a build may be older than the last commit), with "-dirty"
+/// for uncommitted changes; the configure-time value when git or the tree is unavailable.
+static std::string git_revision() {
+#ifdef ACCELBENCH_SOURCE_DIR
+    const std::string dir = ACCELBENCH_SOURCE_DIR;
+    const std::string cmd = "git -C '" + dir + "' describe --always --dirty 2>/dev/null";
+    if (FILE* pipe = popen(cmd.c_str(), "r")) {
+        char buf[128] = {0};
+        const bool got = std::fgets(buf, sizeof buf, pipe) != nullptr;
+        pclose(pipe);
+        std::string rev = got ? std::string(buf) : std::string();
+        while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
+        if (!rev.empty()) return rev;
+    }
+#endif
+    return ACCELBENCH_GIT_REVISION;
+}
+
 nlohmann::json provenance() {
     nlohmann::json p;
     p["program"] = "accelbench";
-    p["git_revision"] = ACCELBENCH_GIT_REVISION;
+    p["git_revision"] = git_revision();
     p["compiler"] = std::string("g++ ") + __VERSION__;
     p["cxx_flags"] = ACCELBENCH_CXX_FLAGS;
     p["cpu"] = cpu_model();

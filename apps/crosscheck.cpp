@@ -117,7 +117,6 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
     for (const std::string& scene_arg : args.scenes) {
         const Scene scene = load_scene(scene_arg);
         for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
-        const double diag = glm::length(scene.bounds().extent());
         const AcceleratorInstance ref = build_accelerator(args.reference, scene.prims);
         const std::vector<RaySet> sets =
             make_ray_sets(scene, *ref.accel, classes, args.count, args.seed);
@@ -168,9 +167,8 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                 std::map<std::string, size_t> kinds, failure_kinds;
                 std::vector<size_t> failing;
                 for (size_t i = 0; i < set.rays.size(); ++i) {
-                    const Comparison c = exact ? compare_exact(ref_records[k][i], recs[i])
-                                               : compare_baseline(scene.prims, set.rays[i],
-                                                                  ref_records[k][i], recs[i], diag);
+                    const Comparison c = compare_records(scene.prims, set.rays[i],
+                                                         ref_records[k][i], recs[i], exact);
                     if (c.verdict == Comparison::Identical) {
                         ++identical_count;
                     } else if (c.verdict == Comparison::Classified) {
@@ -219,10 +217,8 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                     json examples = json::array();
                     for (size_t n = 0; n < std::min(args.show, failing.size()); ++n) {
                         const size_t i = failing[n];
-                        const Comparison c =
-                            exact ? compare_exact(ref_records[k][i], recs[i])
-                                  : compare_baseline(scene.prims, set.rays[i], ref_records[k][i],
-                                                     recs[i], diag);
+                        const Comparison c = compare_records(scene.prims, set.rays[i],
+                                                             ref_records[k][i], recs[i], exact);
                         log << "    ray " << i << ": " << hex_ray(set.rays[i]) << "\n      "
                             << c.kind << ": " << c.detail << "\n";
                         examples.push_back({{"ray_index", i},

@@ -145,7 +145,6 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
         auto scene = std::make_unique<Scene>(load_scene(arg));
         for (const auto& w : scene->warnings) std::cerr << "accelbench: warning: " << w << "\n";
         const std::string sname = bench_scene_name(arg);
-        const double diag = glm::length(scene->bounds().extent());
         // Rays are generated with the reference (shadow rays need the primary hits).
         const std::string ray_ref = Registry::instance().find("bvh") ? "bvh" : cfg.reference;
         const AcceleratorInstance gen = app::build_accelerator(ray_ref, scene->prims);
@@ -207,10 +206,9 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                     Ray r = sets[k].rays[i];
                     pair->accel->intersect(r, rec.hit, nullptr);
                     rec.occluded = pair->accel->occluded(sets[k].rays[i], nullptr);
-                    const Comparison c = pair->accel->exact()
-                                             ? compare_exact(ref_records[k][i], rec)
-                                             : compare_baseline(scene->prims, sets[k].rays[i],
-                                                                ref_records[k][i], rec, diag);
+                    const Comparison c =
+                        compare_records(scene->prims, sets[k].rays[i], ref_records[k][i], rec,
+                                        pair->accel->exact());
                     if (c.verdict == Comparison::Identical)
                         ++identical_n;
                     else if (c.verdict == Comparison::Classified)

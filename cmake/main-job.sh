@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# The main job on the default scene set: render every default scene to out/ (PNG and EXR, with
-# ray statistics) and cross-check all accelerators on them.
+# The main job on the default scene set: render the default scenes to out/ (PNG and EXR, with
+# ray statistics), then benchmark, cross-check and write the report to out/report/.
+# REPORT=full runs the full default set (SPD standard sizes, bunny, conference room, Cornell
+# box) instead of the quick one; results already in out/report/results are reused (resume).
 set -euo pipefail
 exe=${1:?usage: main-job.sh PATH/TO/accelbench}
 out=${OUT_DIR:-out}
@@ -19,3 +21,10 @@ for entry in "${scenes[@]}"; do
   "$exe" render "$scene" --out "$out/$name.exr" --quiet
 done
 echo "main-job: images and statistics in $out/"
+
+if [[ "${REPORT:-quick}" == full ]]; then
+  "$exe" report --out "$out/report"
+else
+  "$exe" report --quick --out "$out/report"
+fi
+echo "main-job: report in $out/report/index.html and $out/report/report.md"

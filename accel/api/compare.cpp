@@ -1,5 +1,6 @@
 #include "accel/api/compare.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -7,78 +8,113 @@
 namespace accelbench {
 
 namespace {
+
 ExactTriangleReferee g_referee = nullptr;
 
-bool same_bits(float a, float b) {
-    return std::memcmp(&a, &b, sizeof a) == 0;
+constexpr double kUlps = 64.0;               // t tolerance for baselines, in ulp of the magnitude
+constexpr double kDiagonalFraction = 1e-6;   // plus this fraction of the scene diagonal
+constexpr double kGrazingCosine = 1e-3;      // |cos(ray, normal)| below this is grazing
+constexpr double kNearOriginFraction = 1e-4; // hits this close to the origin (of the diagonal)
+
+uint32_t bits(float x) {
+    uint32_t b;
+    std::memcpy(&b, &x, sizeof b);
+    return b;
 }
 
-std::string describe_hit(const Hit& h) {
-    if (!h.valid()) return "miss";
-    std::ostringstream out;
-    out << "prim " << h.prim << " t " << std::hexfloat << h.t << " u " << h.u << " v " << h.v;
-    return out.str();
+double ulp(double magnitude) {
+    const float m = float(std::fabs(magnitude));
+    if (!std::isfinite(m)) return kInf;
+    return double(next_up(m)) - double(m);
 }
 
-Comparison make(Comparison::Verdict v, const std::string& kind, const HitRecord& a,
-                const HitRecord& b) {
-    Comparison c;
-    c.verdict = v;
-    c.kind = kind;
-    c.detail = "reference: " + describe_hit(a.hit) + (a.occluded ? ", occluded" : ", unoccluded") +
-               "; other: " + describe_hit(b.hit) + (b.occluded ? ", occluded" : ", unoccluded");
-    return c;
+double diagonal(const PrimitiveSet& prims) {
+    const Vec3f e = prims.total_bounds().extent();
+    return glm::length(Vec3d(e));
 }
 
-Vec3d hit_point(const Ray& ray, double t) {
-    return Vec3d(ray.origin) + t * Vec3d(ray.direction);
+double max_abs(const Vec3f& v) {
+    return std::max({std::fabs(double(v.x)), std::fabs(double(v.y)), std::fabs(double(v.z))});
 }
 
-/// How close to an edge or vertex (in barycentric terms) a point counts as "at the edge".
-constexpr double kEdgeBarycentric = 1e-5;
-/// |cos| between ray and surface below which a ray counts as grazing.
-constexpr double kGrazingCos = 1e-3;
-
-bool is_grazing(const PrimitiveSet& prims, uint32_t prim, const Ray& ray) {
-    if (prims.kind(prim) != PrimKind::Triangle) return false;
-    const TriangleData& t = prims.triangle(prim);
-    const Vec3d n = glm::cross(Vec3d(t.v1) - Vec3d(t.v0), Vec3d(t.v2) - Vec3d(t.v0));
-    const Vec3d d(ray.direction);
-    const double denom = glm::length(n) * glm::length(d);
-    return denom > 0.0 && std::fabs(glm::dot(n, d)) / denom < kGrazingCos;
+Vec3d point_at(const Ray& r, float t) {
+    return Vec3d(r.origin) + double(t) * Vec3d(r.direction);
 }
 
-bool near_edge(const PrimitiveSet& prims, uint32_t prim, const Ray& ray, double t) {
-    if (prims.kind(prim) != PrimKind::Triangle) return false;
-    return min_barycentric(prims.triangle(prim), hit_point(ray, t)) <= kEdgeBarycentric;
-}
-
-/// Whether `prim` contains the point at `t` within the tolerance (an edge/vertex tie).
-bool contains_point(const PrimitiveSet& prims, uint32_t prim, const Ray& ray, double t,
-                    double tol_dist) {
-    const Vec3d p = hit_point(ray, t);
-    if (prims.kind(prim) == PrimKind::Triangle) {
-        const TriangleData& tri = prims.triangle(prim);
-        const Vec3d a(tri.v0), b(tri.v1), c(tri.v2);
-        const Vec3d n = glm::cross(b - a, c - a);
-        const double len = glm::length(n);
-        if (len == 0.0) return false;
-        const double plane_dist = std::fabs(glm::dot(p - a, n)) / len;
-        return plane_dist <= tol_dist && min_barycentric(tri, p) >= -kEdgeBarycentric;
+// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Vec3d closest_on_triangle(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    const Vec3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) return a;
+    const Vec3d bp = p - b;
+    const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+    const Vec3d cp = p - c;
+    const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+        return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+    const double denom = va + vb + vc;
+    if (denom == 0.0) { // degenerate triangle: nearest of its three edges
+        auto seg = [&](const Vec3d& s0, const Vec3d& s1) {
+            const Vec3d e = s1 - s0;
+            const double ee = glm::dot(e, e);
+            const double t = ee > 0.0 ? std::clamp(glm::dot(p - s0, e) / ee, 0.0, 1.0) : 0.0;
+            return s0 + t * e;
+        };
+        Vec3d best = seg(a, b);
+        for (const Vec3d& q : {seg(b, c), seg(c, a)})
+            if (glm::length(q - p) < glm::length(best - p)) best = q;
+        return best;
     }
-    if (prims.kind(prim) == PrimKind::Sphere) {
-        const SphereData& s = prims.sphere(prim);
-        return std::fabs(glm::length(p - Vec3d(s.center)) - std::fabs(double(s.radius))) <=
-               tol_dist;
-    }
-    return false;
+    return a + ab * (vb / denom) + ac * (vc / denom);
 }
 
-bool referee_says_hit(const PrimitiveSet& prims, uint32_t prim, const Ray& ray, bool& known) {
-    known = false;
-    if (!g_referee || prims.kind(prim) != PrimKind::Triangle) return false;
-    known = true;
-    return g_referee(ray, prims.triangle(prim));
+double distance_to_segment(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
+    const Vec3d e = b - a;
+    const double ee = glm::dot(e, e);
+    const double t = ee > 0.0 ? std::clamp(glm::dot(p - a, e) / ee, 0.0, 1.0) : 0.0;
+    return glm::length(p - (a + t * e));
+}
+
+// |cos| of the angle between the ray and the surface normal of primitive i at p.
+double abs_cosine(const PrimitiveSet& prims, uint32_t i, const Ray& ray, const Vec3d& p) {
+    Vec3d n(0.0);
+    switch (prims.kind(i)) {
+    case PrimKind::Triangle: {
+        const TriangleData& t = prims.triangle(i);
+        n = glm::cross(Vec3d(t.v1) - Vec3d(t.v0), Vec3d(t.v2) - Vec3d(t.v0));
+        break;
+    }
+    case PrimKind::Sphere:
+        n = p - Vec3d(prims.sphere(i).center);
+        break;
+    case PrimKind::Cone: {
+        Hit h;
+        h.prim = i;
+        h.t = 0.0f;
+        Ray at = ray;
+        at.origin = Vec3f(p);
+        n = Vec3d(prims.surface(at, h).geometric_normal);
+        break;
+    }
+    }
+    const double nl = glm::length(n), dl = glm::length(Vec3d(ray.direction));
+    if (!(nl > 0.0) || !(dl > 0.0)) return 0.0;
+    return std::fabs(glm::dot(n, Vec3d(ray.direction))) / (nl * dl);
+}
+
+/// A direction with a non-zero component below 1e-20 in magnitude (denormal or nearly so):
+/// baselines deviate there (HARD_CASES.md, facts about the baselines).
+bool tiny_direction(const Vec3f& d) {
+    for (int k = 0; k < 3; ++k)
+        if (d[k] != 0.0f && std::fabs(d[k]) < 1e-20f) return true;
+    return std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)}) < 1e-20f;
 }
 
 } // namespace
@@ -90,117 +126,202 @@ void set_exact_triangle_referee(ExactTriangleReferee referee) {
     g_referee = referee;
 }
 
-bool identical(const HitRecord& a, const HitRecord& b) {
-    if (a.occluded != b.occluded || a.hit.valid() != b.hit.valid()) return false;
-    if (!a.hit.valid()) return true;
-    return a.hit.prim == b.hit.prim && same_bits(a.hit.t, b.hit.t) && same_bits(a.hit.u, b.hit.u) &&
-           same_bits(a.hit.v, b.hit.v);
+bool same_bits(float a, float b) {
+    return bits(a) == bits(b);
 }
 
-Comparison compare_exact(const HitRecord& reference, const HitRecord& other) {
-    if (identical(reference, other)) return {};
-    if (reference.hit.valid() != other.hit.valid() || reference.occluded == other.occluded)
-        return make(Comparison::Failure, "mismatch", reference, other);
-    return make(Comparison::Failure, "occluded-mismatch", reference, other);
+bool same_bits(const Hit& a, const Hit& b) {
+    return a.prim == b.prim && same_bits(a.t, b.t) && same_bits(a.u, b.u) && same_bits(a.v, b.v);
 }
 
-double t_tolerance(const Ray& ray, double t, double scene_diagonal) {
-    const Vec3f& o = ray.origin;
-    const Vec3f& d = ray.direction;
-    const double o_max = std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z)});
-    const double d_max = std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
-    const double scale = std::max(o_max, std::fabs(t) * d_max);
-    const double ulp = scale > 0.0 ? std::ldexp(1.0, std::ilogb(scale) - 23) : 0.0;
-    const double d_len = glm::length(Vec3d(d));
-    return (64.0 * ulp + 1e-6 * scene_diagonal) / (d_len > 0.0 ? d_len : 1.0);
+double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t) {
+    const double magnitude =
+        std::max(max_abs(ray.origin), std::fabs(double(t)) * max_abs(ray.direction));
+    return kUlps * ulp(magnitude) + kDiagonalFraction * diagonal(prims);
 }
 
-double min_barycentric(const TriangleData& tri, const Vec3d& p) {
-    const Vec3d a(tri.v0), b(tri.v1), c(tri.v2);
-    const Vec3d n = glm::cross(b - a, c - a);
-    const double area2 = glm::dot(n, n);
-    if (area2 == 0.0) return -1.0;
-    const double wa = glm::dot(glm::cross(c - b, p - b), n) / area2;
-    const double wb = glm::dot(glm::cross(a - c, p - c), n) / area2;
-    const double wc = 1.0 - wa - wb;
-    return std::min({wa, wb, wc});
+double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p) {
+    switch (prims.kind(i)) {
+    case PrimKind::Triangle: {
+        const TriangleData& t = prims.triangle(i);
+        return glm::length(p - closest_on_triangle(p, Vec3d(t.v0), Vec3d(t.v1), Vec3d(t.v2)));
+    }
+    case PrimKind::Sphere: {
+        const SphereData& s = prims.sphere(i);
+        return std::fabs(glm::length(p - Vec3d(s.center)) - std::fabs(double(s.radius)));
+    }
+    case PrimKind::Cone: {
+        const ConeData& c = prims.cone(i);
+        const Vec3d base(c.base);
+        Vec3d w = Vec3d(c.apex) - base;
+        const double height = glm::length(w);
+        if (!(height > 0.0)) return glm::length(p - base);
+        w /= height;
+        const Vec3d q = p - base;
+        const double h = glm::dot(q, w);
+        const double radial = glm::length(q - h * w);
+        const double slope = (double(c.apex_radius) - double(c.base_radius)) / height;
+        if (h >= 0.0 && h <= height)
+            return std::fabs(radial - (c.base_radius + slope * h)) / std::sqrt(1.0 + slope * slope);
+        const double hc = std::clamp(h, 0.0, height);
+        const double rc = c.base_radius + slope * hc;
+        return std::hypot(h - hc, radial - rc);
+    }
+    }
+    return kInf;
 }
 
-Comparison compare_baseline(const PrimitiveSet& prims, const Ray& ray, const HitRecord& ref,
-                            const HitRecord& other, double diag) {
-    if (identical(ref, other)) return {};
-    const Hit& a = ref.hit;
-    const Hit& b = other.hit;
-    Comparison c;
-    if (a.valid() && b.valid()) {
-        const double tol = t_tolerance(ray, std::max(a.t, b.t), diag);
-        const double dt = std::fabs(double(a.t) - double(b.t));
-        if (a.prim == b.prim) {
-            if (dt <= tol)
-                c = make(Comparison::Classified, "t-within-tolerance", ref, other);
-            else if (std::min(a.t, b.t) <= tol)
-                c = make(Comparison::Classified, "near-origin", ref, other);
-            else
-                c = make(Comparison::Failure, "t-error", ref, other);
+double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p) {
+    switch (prims.kind(i)) {
+    case PrimKind::Triangle: {
+        const TriangleData& t = prims.triangle(i);
+        const Vec3d a(t.v0), b(t.v1), c(t.v2);
+        return std::min({distance_to_segment(p, a, b), distance_to_segment(p, b, c),
+                         distance_to_segment(p, c, a)});
+    }
+    case PrimKind::Sphere:
+        return kInf;
+    case PrimKind::Cone: {
+        const ConeData& c = prims.cone(i);
+        const Vec3d base(c.base);
+        Vec3d w = Vec3d(c.apex) - base;
+        const double height = glm::length(w);
+        if (!(height > 0.0)) return 0.0;
+        const double h = glm::dot(p - base, w / height);
+        return std::min(std::fabs(h), std::fabs(height - h));
+    }
+    }
+    return kInf;
+}
+
+HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& ref,
+                           const Hit& other, bool exact) {
+    HitComparison out;
+    if (!ref.valid() && !other.valid()) {
+        out.classification = "identical";
+        return out;
+    }
+    if (ref.valid() && other.valid() && same_bits(ref, other)) {
+        out.classification = "identical";
+        return out;
+    }
+    const double diag = diagonal(prims);
+    auto near_origin = [&](float t) {
+        return std::fabs(double(t)) * glm::length(Vec3d(ray.direction)) <=
+               kNearOriginFraction * diag + distance_tolerance(prims, ray, t);
+    };
+    if (ref.valid() && other.valid()) {
+        const double tol = distance_tolerance(prims, ray, std::max(ref.t, other.t));
+        const double tol_t = tol / max_abs(ray.direction);
+        const double dt = std::fabs(double(ref.t) - double(other.t));
+        if (ref.prim == other.prim) {
+            if (same_bits(ref.t, other.t))
+                out.classification = "uv-mismatch";
+            else if (dt <= tol_t)
+                out.classification = "t-tolerance";
+            else if (near_origin(ref.t) || near_origin(other.t))
+                out.classification = "near-origin";
+            else if (dt <= tol_t / std::max(abs_cosine(prims, ref.prim, ray, point_at(ray, ref.t)),
+                                            kGrazingCosine))
+                // t error grows as 1/|cos| for rays at small angles to the surface.
+                out.classification = "grazing";
+            else {
+                out.classification = "t-mismatch";
+                out.failure = true;
+            }
+            // Baselines compute their own barycentrics: only t matters for them.
+            if (out.classification == "uv-mismatch" && !exact) out.classification = "t-tolerance";
         } else {
-            const double tol_dist = tol * glm::length(Vec3d(ray.direction));
-            const bool tie = dt <= tol && contains_point(prims, a.prim, ray, b.t, tol_dist) &&
-                             contains_point(prims, b.prim, ray, a.t, tol_dist);
-            if (tie)
-                c = make(Comparison::Classified, "tie-edge", ref, other);
-            else if (dt <= tol)
-                c = make(Comparison::Classified, "tie-coplanar", ref, other);
-            else if (std::min(a.t, b.t) <= tol)
-                c = make(Comparison::Classified, "near-origin", ref, other);
-            else
-                c = make(Comparison::Failure, "wrong-primitive", ref, other);
+            const Vec3d p_ref = point_at(ray, ref.t), p_other = point_at(ray, other.t);
+            if (dt <= tol_t && distance_to_primitive(prims, other.prim, p_ref) <= tol &&
+                distance_to_primitive(prims, ref.prim, p_other) <= tol)
+                out.classification = "tie";
+            else if (near_origin(ref.t) || near_origin(other.t))
+                out.classification = "near-origin";
+            else if (other.t > ref.t && distance_to_boundary(prims, ref.prim, p_ref) <= tol)
+                out.classification = "edge-miss"; // leaked through an edge, hit what is behind
+            else if (other.t < ref.t && distance_to_boundary(prims, other.prim, p_other) <= tol)
+                out.classification = "edge-hit";
+            else if (abs_cosine(prims, ref.prim, ray, p_ref) < kGrazingCosine ||
+                     abs_cosine(prims, other.prim, ray, p_other) < kGrazingCosine)
+                out.classification = "grazing";
+            else {
+                out.classification = "prim-mismatch";
+                out.failure = true;
+            }
         }
-    } else if (a.valid()) {
-        // The baseline missed what the reference hit: a leak, unless the referee disagrees.
-        bool known;
-        const bool exact_hit = referee_says_hit(prims, a.prim, ray, known);
-        if (known && !exact_hit)
-            c = make(Comparison::Failure, "reference-wrong", ref, other);
-        else if (near_edge(prims, a.prim, ray, a.t))
-            c = make(Comparison::Classified, "leak-at-edge", ref, other);
-        else if (is_grazing(prims, a.prim, ray))
-            c = make(Comparison::Classified, "grazing", ref, other);
-        else if (a.t <= t_tolerance(ray, a.t, diag))
-            c = make(Comparison::Classified, "near-origin", ref, other);
-        else
-            c = make(Comparison::Failure, "leak", ref, other);
-    } else if (b.valid()) {
-        bool known;
-        const bool exact_hit = referee_says_hit(prims, b.prim, ray, known);
-        if (known && exact_hit && !near_edge(prims, b.prim, ray, b.t) &&
-            !is_grazing(prims, b.prim, ray))
-            c = make(Comparison::Failure, "reference-wrong", ref, other);
-        else if (near_edge(prims, b.prim, ray, b.t))
-            c = make(Comparison::Classified, "false-hit-at-edge", ref, other);
-        else if (is_grazing(prims, b.prim, ray))
-            c = make(Comparison::Classified, "grazing", ref, other);
-        else if (b.t <= t_tolerance(ray, b.t, diag))
-            c = make(Comparison::Classified, "near-origin", ref, other);
-        else
-            c = make(Comparison::Failure, "false-hit", ref, other);
     } else {
-        c = make(Comparison::Classified, "t-within-tolerance", ref, other); // both miss
-    }
-    // Occlusion: it must agree with the record's own hit, or differ only where the hit is
-    // classified (edge, grazing, near origin).
-    if (c.verdict != Comparison::Failure && ref.occluded != other.occluded) {
-        const bool explained =
-            c.verdict == Comparison::Classified && c.kind != "t-within-tolerance";
-        if (!explained) {
-            const bool edge =
-                (a.valid() &&
-                 (near_edge(prims, a.prim, ray, a.t) || is_grazing(prims, a.prim, ray))) ||
-                (b.valid() &&
-                 (near_edge(prims, b.prim, ray, b.t) || is_grazing(prims, b.prim, ray)));
-            c = make(edge ? Comparison::Classified : Comparison::Failure,
-                     edge ? "occluded-edge" : "occluded-mismatch", ref, other);
+        // One hit, one miss: tolerated for baselines only at an edge, grazing or near the origin.
+        const Hit& h = ref.valid() ? ref : other;
+        const Vec3d p = point_at(ray, h.t);
+        const double tol = distance_tolerance(prims, ray, h.t);
+        const char* edge = ref.valid() ? "edge-miss" : "edge-hit";
+        if (distance_to_boundary(prims, h.prim, p) <= tol)
+            out.classification = edge; // our watertight kernel, too, rounds at edges
+        else if (ref.valid() && g_referee && prims.kind(ref.prim) == PrimKind::Triangle &&
+                 !g_referee(ray, prims.triangle(ref.prim))) {
+            // Away from any edge, the exact referee says the reference's hit is not there.
+            out.classification = "reference-wrong";
+            out.failure = true;
+        } else if (abs_cosine(prims, h.prim, ray, p) < kGrazingCosine)
+            out.classification = "grazing";
+        else if (near_origin(h.t))
+            out.classification = "near-origin";
+        else if (std::fabs(double(h.t) - double(ray.tmin)) <= tol / max_abs(ray.direction) ||
+                 std::fabs(double(h.t) - double(ray.tmax)) <= tol / max_abs(ray.direction))
+            out.classification = "interval-boundary"; // t at tmin or tmax: open vs closed
+        else if (tiny_direction(ray.direction))
+            out.classification = "tiny-direction";
+        else {
+            out.classification = ref.valid() ? "hit-vs-miss" : "miss-vs-hit";
+            out.failure = true;
         }
     }
+    if (exact) out.failure = true; // own accelerators: any bit difference fails
+    return out;
+}
+
+std::string classify_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& linear_hit,
+                          const Hit& other_hit, bool exact) {
+    return compare_hits(prims, ray, linear_hit, other_hit, exact).classification;
+}
+
+bool occluded_agrees(const PrimitiveSet& prims, bool exact, bool reference_hit, bool other_hit,
+                     bool other_occluded) {
+    if (exact) return other_occluded == reference_hit;
+    if (other_occluded == reference_hit || other_occluded == other_hit) return true;
+    // Beyond ~1e18 (Embree's FLT_LARGE) the baselines' any-hit answers are not trusted.
+    const Bounds3f& b = prims.total_bounds();
+    return std::max(max_abs(b.lo), max_abs(b.hi)) > 1e18;
+}
+
+namespace {
+std::string describe_record(const HitRecord& r) {
+    std::ostringstream out;
+    if (!r.hit.valid())
+        out << "miss";
+    else
+        out << "prim " << r.hit.prim << " t " << std::hexfloat << r.hit.t << " u " << r.hit.u
+            << " v " << r.hit.v;
+    out << (r.occluded ? ", occluded" : ", unoccluded");
+    return out.str();
+}
+} // namespace
+
+Comparison compare_records(const PrimitiveSet& prims, const Ray& ray, const HitRecord& reference,
+                           const HitRecord& other, bool exact) {
+    Comparison c;
+    const HitComparison h = compare_hits(prims, ray, reference.hit, other.hit, exact);
+    const bool occ_ok =
+        occluded_agrees(prims, exact, reference.hit.valid(), other.hit.valid(), other.occluded);
+    if (h.classification == "identical" && occ_ok && reference.occluded == other.occluded) return c;
+    // A baseline's any-hit answer may differ where its closest hit is itself a classified
+    // deviation (an edge, a tie, a grazing ray): reported with that class, not failed.
+    const bool occ_explained = occ_ok || (!exact && !h.failure && h.classification != "identical");
+    c.kind = h.failure || occ_explained ? h.classification : "occluded-mismatch";
+    c.verdict = (h.failure || !occ_explained) ? Comparison::Failure : Comparison::Classified;
+    if (h.classification == "identical" && occ_ok) c.kind = "occluded-deviation";
+    c.detail = "reference: " + describe_record(reference) + "; other: " + describe_record(other);
     return c;
 }
 

@@ -1,52 +1,75 @@
 #pragma once
-/// The comparison rules that make "identical hits" checkable: our accelerators against the
-/// reference bit for bit, baselines (Embree, CGAL) with tolerance and a classification of every
-/// difference, refereed by an exact predicate where one is available.
+/// The comparison rules that make "identical hits" checkable, shared by the cross-check, the
+/// bench's pre-check and the test suites.
+///
+/// Own accelerators (Accelerator::exact() true) must equal the reference bit for bit: hit or
+/// miss, prim, t, u, v, and occluded(). Baselines (Embree, CGAL) must agree on hit or miss, on t
+/// within a tolerance, and may report another primitive only where both primitives contain the
+/// hit point (an edge or vertex tie). Differences HARD_CASES.md tolerates for baselines are
+/// classified, not failures; where CGAL is built, an exact referee decides a disputed hit.
 #include "core/primitive_set.h"
 
 #include <string>
 
 namespace accelbench {
 
-/// What one accelerator answered for one ray.
+/// Bitwise equality of floats (so -0 != +0 and NaN == NaN of the same payload).
+bool same_bits(float a, float b);
+/// Bitwise equality of hit records: prim, t, u, v.
+bool same_bits(const Hit& a, const Hit& b);
+
+/// Distance tolerance at a hit (in world units): 64 ulp of max(|o|_inf, t*|d|_inf) plus 1e-6 of
+/// the scene diagonal.
+double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t);
+/// Euclidean distance from p to the surface of primitive i (double precision).
+double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p);
+/// Distance from p to the boundary of primitive i: triangle edges, cone rims; +inf for spheres.
+double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p);
+
+/// Outcome of comparing one ray's hit with the reference's.
+struct HitComparison {
+    /// "identical", or a tolerated class ("tie", "t-tolerance", "grazing", "near-origin",
+    /// "edge-miss", "edge-hit", "interval-boundary", "tiny-direction"), or a failure class
+    /// ("prim-mismatch", "t-mismatch", "uv-mismatch", "hit-vs-miss", "miss-vs-hit",
+    /// "reference-wrong").
+    std::string classification;
+    bool failure = false; ///< not allowed under the rules for this kind of accelerator
+};
+
+/// Classify (reference hit, other accelerator's hit) for `ray` over `prims`. With `exact` every
+/// bit difference is a failure (the class still says what kind of difference it is).
+HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& reference_hit,
+                           const Hit& other_hit, bool exact);
+/// Only the classification string of compare_hits.
+std::string classify_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& reference_hit,
+                          const Hit& other_hit, bool exact);
+
+/// Whether an accelerator's occluded() answer is acceptable: own accelerators must equal the
+/// reference's hit/miss; baselines must equal the reference or their own closest-hit answer
+/// (beyond 1e18 coordinates their any-hit answers are reported, not judged).
+bool occluded_agrees(const PrimitiveSet& prims, bool exact, bool reference_hit, bool other_hit,
+                     bool other_occluded);
+
+/// What one accelerator answered for one ray: closest hit and occlusion.
 struct HitRecord {
     Hit hit;
     bool occluded = false;
 };
 
-/// Bitwise equality of two records (valid, prim, t, u, v bits, occluded).
-bool identical(const HitRecord& a, const HitRecord& b);
-
-/// Outcome of comparing one ray's records.
+/// One ray's verdict for the cross-check and the bench's pre-check.
 struct Comparison {
     enum Verdict { Identical, Classified, Failure } verdict = Identical;
-    /// "identical", "t-within-tolerance", "tie-edge", "grazing", "near-origin", "leak-at-edge",
-    /// "false-hit-at-edge", "occluded-edge" (classified); "mismatch", "t-error",
-    /// "wrong-primitive", "leak", "false-hit", "occluded-mismatch", "reference-wrong" (failures).
-    std::string kind = "identical";
-    std::string detail;
+    std::string kind = "identical"; ///< compare_hits' classification, or "occluded-mismatch"
+    std::string detail;             ///< both records, printed exactly
 };
+/// compare_hits on the closest hits plus occluded_agrees on the occlusion answers.
+Comparison compare_records(const PrimitiveSet& prims, const Ray& ray, const HitRecord& reference,
+                           const HitRecord& other, bool exact);
 
 /// An exact ray-triangle predicate: does the ray segment [tmin, tmax] meet the triangle?
 using ExactTriangleReferee = bool (*)(const Ray& ray, const TriangleData& tri);
 /// The referee the CGAL baseline installs at start-up (nullptr without CGAL).
 ExactTriangleReferee exact_triangle_referee();
 void set_exact_triangle_referee(ExactTriangleReferee referee);
-
-/// Our own accelerators: anything but bitwise identity is a failure.
-Comparison compare_exact(const HitRecord& reference, const HitRecord& other);
-
-/// Baselines: the tolerance rules of HARD_CASES.md. `scene_diagonal` scales the allowance for
-/// rays that start on a surface.
-Comparison compare_baseline(const PrimitiveSet& prims, const Ray& ray, const HitRecord& reference,
-                            const HitRecord& other, double scene_diagonal);
-
-/// Allowed |delta t| for a hit at distance t on `ray`: 64 ulp of max(|o|, t|d|) plus 1e-6 of
-/// the scene diagonal, in units of t.
-double t_tolerance(const Ray& ray, double t, double scene_diagonal);
-
-/// Smallest barycentric coordinate (double precision) of point o + t d on triangle `tri`, and
-/// the distance of that point from the triangle's plane; used to detect edge/vertex ties.
-double min_barycentric(const TriangleData& tri, const Vec3d& p);
 
 } // namespace accelbench

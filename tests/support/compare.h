@@ -7,6 +7,7 @@
 /// miss, on t within a tolerance, and may report another primitive only where both primitives
 /// contain the hit point (an edge or vertex tie). Differences that HARD_CASES.md tolerates for
 /// baselines (tie, grazing, near-origin, a miss next to an edge) are classified, not failures.
+#include "accel/api/compare.h"
 #include "accel/api/registry.h"
 #include "core/primitive_set.h"
 
@@ -16,6 +17,8 @@
 #include <vector>
 
 namespace accelbench::test {
+
+using accelbench::same_bits; // float and Hit overloads live in accel/api/compare.h
 
 /// What one accelerator answered for one ray.
 struct TraceRecord {
@@ -30,37 +33,8 @@ TraceRecord trace(const Accelerator& accel, const Ray& ray, TraversalStats* stat
 /// trace() for every ray, in order.
 std::vector<TraceRecord> trace_all(const Accelerator& accel, const std::vector<Ray>& rays);
 
-/// Bitwise equality of floats (so -0 != +0 and NaN == NaN of the same payload).
-bool same_bits(float a, float b);
-/// Bitwise equality of hit records: prim, t, u, v.
-bool same_bits(const Hit& a, const Hit& b);
 /// Bitwise equality of every ray field.
 bool same_bits(const Ray& a, const Ray& b);
-
-/// Distance tolerance at a hit (in world units): 64 ulp of max(|o|_inf, t*|d|_inf) plus 1e-6 of
-/// the scene diagonal.
-double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t);
-/// Euclidean distance from p to the surface of primitive i (double precision).
-double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p);
-/// Distance from p to the boundary of primitive i: triangle edges, cone rims; +inf for spheres.
-double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p);
-
-/// Outcome of comparing one ray's hit with linear's.
-struct HitComparison {
-    /// "identical", or a tolerated class ("tie", "t-tolerance", "grazing", "near-origin",
-    /// "edge-miss", "edge-hit", "interval-boundary", "tiny-direction"), or a failure class
-    /// ("prim-mismatch", "t-mismatch", "uv-mismatch", "hit-vs-miss", "miss-vs-hit").
-    std::string classification;
-    bool failure = false; ///< not allowed under the rules for this kind of accelerator
-};
-
-/// Classify (linear's hit, other accelerator's hit) for `ray` over `prims`. With `exact` every
-/// bit difference is a failure (the class still says what kind of difference it is).
-HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& linear_hit,
-                           const Hit& other_hit, bool exact);
-/// Only the classification string of compare_hits, for the cross-check's reports.
-std::string classify_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& linear_hit,
-                          const Hit& other_hit, bool exact);
 
 /// Result of checking a ray set against the reference.
 struct CheckReport {
