@@ -1,3 +1,5 @@
 #include "support/test_support.h"
 #include <catch2/catch.hpp>
-TEST_CASE("linear is registered") { CHECK(accelbench::Registry::instance().find("linear")); }
+TEST_CASE("linear is registered") {
+    CHECK(accelbench::Registry::instance().find("linear"));
+}
