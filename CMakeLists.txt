@@ -49,9 +49,13 @@ add_subdirectory(core)
 add_subdirectory(accel)
 add_subdirectory(integrators)
 add_subdirectory(scenes)
+add_subdirectory(tests/conformance) # conformance library, also without the tests (issue #10)
 add_subdirectory(apps)
 add_subdirectory(bench)
 if(ACCELBENCH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Headers, CMake package (find_package(AccelBench), accelbench_add_plugin) for plugins.
+include(AccelBenchInstall)

@@ -1,5 +1,5 @@
-add_library(accelbench_accel_api STATIC api/registry.cpp api/compare.cpp)
-target_link_libraries(accelbench_accel_api PUBLIC accelbench_core)
+add_library(accelbench_accel_api STATIC api/registry.cpp api/compare.cpp api/plugin.cpp)
+target_link_libraries(accelbench_accel_api PUBLIC accelbench_core PRIVATE ${CMAKE_DL_LIBS})
 
 # Every sub-folder with a CMakeLists.txt is an accelerator: adding one edits no list here.
 # ACCELBENCH_ACCELS (a ;-list of folder names) restricts the set, for quick partial builds.

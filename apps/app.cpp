@@ -1,8 +1,12 @@
 #include "apps/app.h"
 
+#include "accel/api/plugin.h"
 #include "core/errors.h"
 
+#include <CLI/CLI.hpp>
+
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 #include <unistd.h>
@@ -25,6 +29,9 @@ uint32_t required_capabilities(const PrimitiveSet& prims) {
     if (prims.count(PrimKind::Triangle)) caps |= kCapTriangles;
     if (prims.count(PrimKind::Sphere)) caps |= kCapSpheres;
     if (prims.count(PrimKind::Cone)) caps |= kCapCones;
+    // Moving primitives (issue #7) need motion blur, and the kind they are at an instant.
+    if (prims.count(PrimKind::MovingTriangle)) caps |= kCapTriangles | kCapMotionBlur;
+    if (prims.count(PrimKind::MovingSphere)) caps |= kCapSpheres | kCapMotionBlur;
     return caps;
 }
 
@@ -39,6 +46,29 @@ AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSe
     }
     inst.accel->build(prims);
     return inst;
+}
+
+static std::vector<std::string>& plugin_paths() {
+    static std::vector<std::string> paths;
+    return paths;
+}
+
+void add_plugin_option(CLI::App& cli) {
+    // Subcommands created afterwards inherit fallthrough, so `accelbench list --plugin X.so`
+    // works as well as `accelbench --plugin X.so list`.
+    cli.fallthrough();
+    cli.add_option("--plugin", plugin_paths(),
+                   "Load accelerators from a plugin (shared library built with "
+                   "accelbench_add_plugin); repeatable. Also loaded: every *.so in the "
+                   "directories of ACCELBENCH_PLUGIN_PATH (colon-separated)")
+        ->type_name("PATH.so")
+        ->allow_extra_args(false); // one path per --plugin, so a SCENE after it stays a SCENE
+}
+
+void load_plugins() {
+    if (const char* dirs = std::getenv("ACCELBENCH_PLUGIN_PATH"); dirs && *dirs)
+        load_plugin_path(dirs);
+    for (const std::string& path : plugin_paths()) load_plugin(path);
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

@@ -7,6 +7,10 @@
 
 #include <string>
 
+namespace CLI {
+class App;
+}
+
 namespace accelbench::app {
 
 /// Exit codes of the command-line contract.
@@ -26,6 +30,12 @@ uint32_t required_capabilities(const PrimitiveSet& prims);
 
 /// Write JSON to a file (pretty-printed); throws UsageError when the file cannot be written.
 void write_json(const std::string& path, const nlohmann::json& j);
+
+/// Add the global, repeatable `--plugin PATH.so` option (usable before or after any subcommand).
+void add_plugin_option(CLI::App& cli);
+/// Load the plugins of ACCELBENCH_PLUGIN_PATH (colon-separated directories, every *.so) and of
+/// `--plugin`; call after parsing, before running a command. Throws PluginError (exit 2).
+void load_plugins();
 
 /// Provenance common to every result file: program version, git revision, compiler, flags, CPU.
 nlohmann::json provenance();

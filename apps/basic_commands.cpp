@@ -29,6 +29,12 @@ void print_warnings(const Scene& scene) {
     for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
 }
 
+json ray_class_names(const EffectSet& fx) {
+    json out = json::array();
+    for (RayClass c : fx.ray_classes()) out.push_back(ray_class_name(c));
+    return out;
+}
+
 } // namespace
 
 Runner add_list_command(CLI::App& app) {
@@ -93,11 +99,26 @@ Runner add_info_command(CLI::App& app) {
         j["lights"] = scene.lights.size();
         j["materials"] = scene.materials.size();
         j["effects"] = fx.names();
+        j["ray_classes"] = ray_class_names(fx);
+        json shapes = json::object();
+        for (const Light& l : scene.lights) {
+            json& e = shapes[light_shape_name(l.shape)];
+            if (e.is_null()) e = {{"count", 0}, {"samples", 0}};
+            e["count"] = e["count"].get<int>() + 1;
+            e["samples"] = e["samples"].get<int>() + (l.is_area() ? l.samples : 1);
+        }
+        j["light_shapes"] = shapes;
         j["camera"] = {{"from", vec_json(scene.camera.from)},
                        {"at", vec_json(scene.camera.at)},
                        {"up", vec_json(scene.camera.up)},
                        {"fov", scene.camera.fov_deg},
-                       {"resolution", {scene.camera.width, scene.camera.height}}};
+                       {"resolution", {scene.camera.width, scene.camera.height}},
+                       {"aperture", scene.camera.aperture},
+                       {"focus_distance", scene.camera.focus_distance},
+                       {"shutter", {scene.camera.shutter_open, scene.camera.shutter_close}}};
+        j["render"] = {{"spp", scene.settings.spp},
+                       {"max_depth", scene.settings.max_depth},
+                       {"filter", pixel_filter_name(scene.settings.filter)}};
         j["warnings"] = scene.warnings;
         if (*as_json) {
             std::cout << j.dump(2) << "\n";
@@ -115,6 +136,8 @@ Runner add_info_command(CLI::App& app) {
         std::cout << "lights     " << scene.lights.size() << "\nmaterials  "
                   << scene.materials.size() << "\neffects   ";
         for (const auto& e : fx.names()) std::cout << " " << e;
+        std::cout << "\nray classes";
+        for (RayClass rc : fx.ray_classes()) std::cout << " " << ray_class_name(rc);
         std::cout << "\ncamera     " << scene.camera.width << "x" << scene.camera.height << ", fov "
                   << scene.camera.fov_deg << "\n";
         return kExitOk;
@@ -124,7 +147,8 @@ Runner add_info_command(CLI::App& app) {
 namespace {
 
 struct RenderArgs {
-    std::string scene, accel, size, out, stats;
+    std::string scene, accel, size, out, stats, filter;
+    std::vector<std::string> disable;
     int spp = 0, threads = 0, max_depth = -1;
     bool quiet = false;
 };
@@ -159,13 +183,32 @@ Runner add_render_command(CLI::App& app) {
     cmd->add_option("--max-depth", a->max_depth, "Maximum ray-tree depth (default: 5)")
         ->check(CLI::Range(1, 64));
     cmd->add_option("--stats", a->stats, "Write ray counts and timings as JSON");
+    cmd->add_option("--filter", a->filter,
+                    "Pixel filter: box, tent or gaussian (default: the "
+                    "scene's, box)");
+    cmd->add_option("--disable-effect", a->disable,
+                    "Force an effect off (repeatable): shadows, soft-shadows, reflection, "
+                    "glossy, refraction, translucency, antialiasing, depth-of-field, "
+                    "motion-blur");
     cmd->add_flag("--quiet", a->quiet, "No progress bar");
     return [a] {
         const std::string spec = a->accel.empty() ? default_accel() : a->accel;
         Registry::instance().create(spec); // a bad spec is reported before any loading
+        RenderOptions opt;
+        for (const std::string& name : a->disable)
+            opt.disable = opt.disable.with(effect_by_name(name));
+        if (!a->filter.empty()) {
+            if (a->filter == "box")
+                opt.filter = PixelFilter::Box;
+            else if (a->filter == "tent")
+                opt.filter = PixelFilter::Tent;
+            else if (a->filter == "gaussian")
+                opt.filter = PixelFilter::Gaussian;
+            else
+                throw UsageError("--filter must be box, tent or gaussian, got '" + a->filter + "'");
+        }
         Scene scene = load_scene(a->scene);
         print_warnings(scene);
-        RenderOptions opt;
         if (!a->size.empty()) parse_size(a->size, opt.width, opt.height);
         opt.spp = a->spp;
         opt.threads = a->threads;
@@ -187,6 +230,13 @@ Runner add_render_command(CLI::App& app) {
                          {"refraction", r.counts.refraction}};
             j["primary_hits"] = r.counts.primary_hits;
             j["effects"] = r.effects.names();
+            json classes = json::object();
+            for (RayClass c : r.effects.ray_classes())
+                classes[ray_class_name(c)] = {{"rays", r.counts.of(c)},
+                                              {"seconds", r.counts.seconds[size_t(c)]}};
+            j["ray_classes"] = classes;
+            j["spp"] = r.spp;
+            j["disabled_effects"] = a->disable;
             j["accel"] = inst.spec;
             j["seconds"] = r.seconds;
             j["build_seconds"] = info.build_seconds;

@@ -15,6 +15,7 @@ Runner add_bench_command(CLI::App& app) {
     auto cfg = std::make_shared<BenchConfig>();
     auto out = std::make_shared<std::string>("bench.json");
     auto rays = std::make_shared<std::string>("primary,shadow,random");
+    auto shard = std::make_shared<std::string>();
     cmd->add_option("SCENE", cfg->scenes, "Scene files or generator specs")->required();
     cmd->add_option("--accels", cfg->accels, "all, or a comma-separated list of specs")
         ->capture_default_str();
@@ -23,6 +24,10 @@ Runner add_bench_command(CLI::App& app) {
         ->capture_default_str()
         ->check(CLI::Range(size_t(1), size_t(1) << 28));
     cmd->add_option("--check-count", cfg->check_rays, "Rays per class cross-checked before timing")
+        ->capture_default_str()
+        ->check(CLI::Range(size_t(1), size_t(1) << 28));
+    cmd->add_option("--work-count", cfg->work_rays,
+                    "Rays per class (the first ones) counted for traversal steps and tests")
         ->capture_default_str()
         ->check(CLI::Range(size_t(1), size_t(1) << 28));
     cmd->add_option("--seed", cfg->seed, "Seed of the ray generators")->capture_default_str();
@@ -36,10 +41,19 @@ Runner add_bench_command(CLI::App& app) {
     cmd->add_option("--reference", cfg->reference, "Reference of the pre-check")
         ->capture_default_str();
     cmd->add_option("--out", *out, "Google Benchmark JSON output")->capture_default_str();
+    cmd->add_option("--shard", *shard,
+                    "Run only shard K of N (K/N, 1 <= K <= N): scene i of the list goes to "
+                    "shard (i mod N) + 1, with all its accelerators; combine the shards' "
+                    "results with `accelbench merge`");
     cmd->footer("Each (scene, accelerator) pair is cross-checked on --check-count rays per class "
                 "first; a pair whose hits differ gets no timing, only its failure. Exit code 1 "
                 "if any pair failed.");
-    return [cfg, out, rays] {
+    return [cfg, out, rays, shard] {
+        if (!shard->empty()) {
+            const Shard s = parse_shard(*shard);
+            cfg->shard_index = s.index;
+            cfg->shard_count = s.count;
+        }
         cfg->ray_classes.clear();
         std::stringstream in(*rays);
         std::string item;

@@ -39,6 +39,9 @@ Runner add_trace_command(CLI::App& app);
 Runner add_spd_command(CLI::App& app);
 Runner add_crosscheck_command(CLI::App& app);
 Runner add_bench_command(CLI::App& app);
+Runner add_merge_command(CLI::App& app);
 Runner add_report_command(CLI::App& app);
+Runner add_accuracy_command(CLI::App& app);
+Runner add_conformance_command(CLI::App& app);
 
 } // namespace accelbench::app

@@ -159,10 +159,15 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
             AcceleratorInstance inst = Registry::instance().create(spec);
             inst.accel->build(scene.prims);
             const bool exact = inst.accel->exact();
+            // The reference itself (e.g. `linear` in `--accels all`) is not traced twice: its
+            // records are those already made (linear is the slowest tracer on large scenes).
+            const bool is_reference = inst.spec == ref.spec;
             for (size_t k = 0; k < sets.size(); ++k) {
                 const RaySet& set = sets[k];
                 const std::vector<HitRecord> recs =
-                    trace_all(*inst.accel, set.rays, args.threads, args.shuffle, args.seed);
+                    is_reference
+                        ? ref_records[k]
+                        : trace_all(*inst.accel, set.rays, args.threads, args.shuffle, args.seed);
                 size_t identical_count = 0, classified = 0, failures = 0;
                 std::map<std::string, size_t> kinds, failure_kinds;
                 std::vector<size_t> failing;
@@ -205,7 +210,7 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                     const std::string file =
                         args.failure_dir + "/" +
                         safe_name(std::filesystem::path(scene.source).stem().string()) + "-" +
-                        safe_name(name) + "-" + set.name + ".rays";
+                        safe_name(name) + "-" + safe_name(set.name) + ".rays";
                     std::ofstream rf(file);
                     std::vector<Ray> bad;
                     for (size_t i : failing) bad.push_back(set.rays[i]);

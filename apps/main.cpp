@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
         "input or usage.",
         "accelbench"};
     cli.require_subcommand(1);
+    app::add_plugin_option(cli); // global --plugin PATH.so (issue #10)
     std::map<CLI::App*, app::Runner> runners;
     auto add = [&](app::Runner (*adder)(CLI::App&)) {
         const size_t before = cli.get_subcommands({}).size();
@@ -27,8 +28,11 @@ int main(int argc, char** argv) {
     add(app::add_trace_command);
     add(app::add_crosscheck_command);
     add(app::add_bench_command);
+    add(app::add_merge_command);
     add(app::add_report_command);
     add(app::add_spd_command);
+    add(app::add_accuracy_command);
+    add(app::add_conformance_command);
     try {
         cli.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -40,6 +44,7 @@ int main(int argc, char** argv) {
         return app::kExitBadInput;
     }
     try {
+        app::load_plugins(); // after parsing: a bad plugin is a clear error, exit 2
         for (auto& [sub, run] : runners)
             if (sub->parsed()) return run();
     } catch (const InputError& e) {

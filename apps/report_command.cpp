@@ -1,5 +1,6 @@
 /// `accelbench report`: run the benchmark matrix, the cross-check, renders and heatmaps on a
 /// scene set (resuming from results already written), then draw the report with Python.
+#include "apps/accuracy_sweep.h"
 #include "apps/app.h"
 #include "apps/commands.h"
 #include "bench/matrix.h"
@@ -137,7 +138,7 @@ Runner add_report_command(CLI::App& app) {
         base.progress = false;
         std::vector<size_t> soups = {1000, 10000, 100000};
         if (!a->quick) soups.push_back(1000000);
-        Eta eta(scenes.size() * 2 + (a->scaling ? soups.size() : 0) + 1);
+        Eta eta(scenes.size() * 2 + (a->scaling ? soups.size() : 0) + 2);
 
         for (const std::string& scene_arg : scenes) {
             const std::string name = bench_scene_name(scene_arg);
@@ -212,6 +213,16 @@ Runner add_report_command(CLI::App& app) {
             run_crosscheck(args, log);
         }
         eta.step("cross-check");
+        const fs::path accuracy = dir / "results" / "accuracy.json";
+        if (!fs::exists(accuracy)) { // the accuracy knobs' error and time (docs/accuracy.md)
+            AccuracyArgs acc = report_accuracy_args(a->quick);
+            if (!a->scenes.empty()) acc.scenes = scenes;
+            if (a->accels != "all") acc.accels = a->accels;
+            acc.json_out = accuracy.string();
+            std::ofstream log((dir / "results" / "accuracy.txt").string());
+            run_accuracy(acc, log);
+        }
+        eta.step("accuracy sweep");
         const char* script_env = std::getenv("ACCELBENCH_REPORT_SCRIPT");
         const std::string script =
             script_env ? script_env

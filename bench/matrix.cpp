@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -57,6 +58,33 @@ std::string bench_scene_name(const std::string& scene_arg) {
     std::string stem = p.stem().string();
     if (p.extension() == ".gz") stem = std::filesystem::path(stem).stem().string();
     return stem;
+}
+
+Shard parse_shard(const std::string& text) {
+    const std::string form = "--shard K/N wants two integers with 1 <= K <= N (shards are "
+                             "numbered from 1, like the tasks of sbatch --array=1-N); got '" +
+                             text + "'";
+    const size_t slash = text.find('/');
+    if (slash == std::string::npos || slash == 0 || slash + 1 == text.size())
+        throw UsageError(form);
+    auto number = [&](const std::string& part) -> size_t {
+        if (part.empty() || part.size() > 9 ||
+            part.find_first_not_of("0123456789") != std::string::npos)
+            throw UsageError(form);
+        return size_t(std::stoul(part));
+    };
+    Shard s;
+    s.index = number(text.substr(0, slash));
+    s.count = number(text.substr(slash + 1));
+    if (s.count == 0 || s.index == 0 || s.index > s.count) throw UsageError(form);
+    return s;
+}
+
+std::vector<size_t> shard_scene_indices(size_t scene_count, const Shard& shard) {
+    std::vector<size_t> out;
+    for (size_t i = 0; i < scene_count; ++i)
+        if (i % shard.count + 1 == shard.index) out.push_back(i);
+    return out;
 }
 
 namespace {
@@ -132,6 +160,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                       {"rays_per_class", cfg.rays_per_class},
                       {"batch", cfg.batch},
                       {"check_rays", cfg.check_rays},
+                      {"work_rays", cfg.work_rays},
                       {"seed", cfg.seed},
                       {"threads", cfg.threads},
                       {"min_time", cfg.min_time},
@@ -141,7 +170,33 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     size_t failed_pairs = 0;
     size_t benchmarks = 0;
 
-    for (const std::string& arg : cfg.scenes) {
+    // The share of the matrix to run; the whole scene list is recorded so that `merge` can
+    // tell shards of one matrix from shards of another.
+    std::vector<std::string> run_scenes = cfg.scenes;
+    if (cfg.shard_count > 0) {
+        const Shard shard{cfg.shard_index, cfg.shard_count};
+        if (shard.index < 1 || shard.index > shard.count)
+            throw UsageError("shard " + std::to_string(shard.index) + "/" +
+                             std::to_string(shard.count) + " is out of range (1..N)");
+        if (shard.count > cfg.scenes.size())
+            throw UsageError("--shard " + std::to_string(shard.index) + "/" +
+                             std::to_string(shard.count) + ": cannot split " +
+                             std::to_string(cfg.scenes.size()) + " scene(s) into " +
+                             std::to_string(shard.count) +
+                             " shards (shards are by scene; use at most one shard per scene)");
+        run_scenes.clear();
+        json names = json::array();
+        for (size_t i : shard_scene_indices(cfg.scenes.size(), shard)) {
+            run_scenes.push_back(cfg.scenes[i]);
+            names.push_back(bench_scene_name(cfg.scenes[i]));
+        }
+        meta["shard"] = {{"index", shard.index},
+                         {"count", shard.count},
+                         {"matrix_scenes", cfg.scenes},
+                         {"scenes", names}};
+    }
+
+    for (const std::string& arg : run_scenes) {
         auto scene = std::make_unique<Scene>(load_scene(arg));
         for (const auto& w : scene->warnings) std::cerr << "accelbench: warning: " << w << "\n";
         const std::string sname = bench_scene_name(arg);
@@ -180,6 +235,11 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             pair->scene_name = sname;
             pair->name = spec.substr(0, spec.find(':'));
             const AcceleratorEntry* entry = Registry::instance().find(pair->name);
+            // The same accelerator twice with different parameters: label each by its spec.
+            if (std::count_if(specs.begin(), specs.end(), [&](const std::string& o) {
+                    return o.substr(0, o.find(':')) == pair->name;
+                }) > 1)
+                pair->name = spec;
             const uint32_t missing =
                 app::required_capabilities(scene->prims) & ~entry->capabilities;
             json jp = {{"scene", sname}, {"accel", pair->name}};
@@ -235,14 +295,28 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             json work = json::object();
             for (const RaySet& s : sets) {
                 TraversalStats st, so;
-                for (const Ray& src : s.rays) {
+                uint64_t hits = 0, occluded_hits = 0;
+                // A prefix of the class: per-ray averages need no more, and O(N) structures
+                // on large scenes (linear on the conference room) would dominate the run.
+                const size_t work_n = std::min(cfg.work_rays, s.rays.size());
+                for (size_t i = 0; i < work_n; ++i) {
+                    const Ray& src = s.rays[i];
                     Ray r = src;
                     Hit h;
-                    pair->accel->intersect(r, h, &st);
-                    pair->accel->occluded(src, &so);
+                    hits += pair->accel->intersect(r, h, &st);
+                    occluded_hits += pair->accel->occluded(src, &so);
                 }
-                const double n = double(std::max<size_t>(1, s.rays.size()));
-                work[s.name] = {{"traversal_steps", double(st.traversal_steps) / n},
+                const double n = double(std::max<size_t>(1, work_n));
+                // Totals over the class's rays: deterministic for a fixed seed (unlike the
+                // timed counters, whose ray count depends on the iterations run).
+                work[s.name] = {{"rays", work_n},
+                                {"hits", hits},
+                                {"occluded_hits", occluded_hits},
+                                {"traversal_steps_total", st.traversal_steps},
+                                {"intersection_tests_total", st.intersection_tests},
+                                {"occluded_traversal_steps_total", so.traversal_steps},
+                                {"occluded_intersection_tests_total", so.intersection_tests},
+                                {"traversal_steps", double(st.traversal_steps) / n},
                                 {"leaves_visited", double(st.leaves_visited) / n},
                                 {"intersection_tests", double(st.intersection_tests) / n},
                                 {"occluded_traversal_steps", double(so.traversal_steps) / n},

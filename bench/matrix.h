@@ -14,12 +14,30 @@ struct BenchConfig {
     size_t rays_per_class = 16384; ///< rays generated per class (traced in batches)
     size_t batch = 256;            ///< rays per benchmark iteration
     size_t check_rays = 512;       ///< rays per class cross-checked before timing
+    size_t work_rays = 4096;       ///< rays per class (the first ones) for the work counters
     uint64_t seed = 1;
     int threads = 1;       ///< threads tracing one batch (1: fair per-core figures)
     double min_time = 0.2; ///< Google Benchmark --benchmark_min_time, seconds
     std::string reference = "linear";
     bool progress = true;
+    size_t shard_index = 0; ///< 1-based shard to run (0: the whole matrix)
+    size_t shard_count = 0; ///< number of shards the matrix is split into (0: unsharded)
 };
+
+/// A share of the matrix: shard `index` of `count`, 1-based (1..count), as Slurm numbers the
+/// tasks of an `--array=1-N` job.
+struct Shard {
+    size_t index = 1;
+    size_t count = 1;
+};
+
+/// Parse "K/N" (1 <= K <= N, N >= 1); throws UsageError with the accepted form otherwise.
+Shard parse_shard(const std::string& text);
+
+/// Indices into `scene_count` scenes (in command-line order) that belong to a shard: scene i
+/// goes to shard (i mod N) + 1. Sharding is by scene so that every accelerator of a scene (and
+/// its ratio against Embree) is measured side by side on one machine.
+std::vector<size_t> shard_scene_indices(size_t scene_count, const Shard& shard);
 
 /// The short scene name used in benchmark names and result files: the file stem, or the
 /// generator spec with ':' replaced by '-' (spd:balls:4 -> spd-balls-4).

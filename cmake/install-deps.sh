@@ -10,6 +10,7 @@ packages=(
   libopenimageio-dev openimageio-tools libopencv-core-dev   # OIIO's CMake config needs the last two
   libbenchmark-dev catch2 nlohmann-json3-dev libcli11-dev zlib1g-dev
   python3 python3-matplotlib python3-numpy                  # the report generator
+  slurm-wlm munge                                           # tests/slurm: a local Slurm cluster
 )
 
 missing=()

@@ -23,6 +23,13 @@ struct OffsetPolicy {
     float epsilon = 1e-4f;
 };
 
+/// A fixed epsilon proportional to the scene size: `relative` times the diagonal of `scene`
+/// (OffsetMethod::Epsilon with the scaled value; an empty box gives `relative` itself).
+inline OffsetPolicy scene_scaled_epsilon(float relative, const Bounds3f& scene) {
+    const float diagonal = scene.empty() ? 1.0f : glm::length(scene.extent());
+    return {OffsetMethod::Epsilon, relative * diagonal};
+}
+
 /// Move `p` off the surface with geometric normal `n` (unit) to the side `n` points to.
 /// `p_error` bounds |computed p - exact p| per component (SurfacePoint::position_error).
 inline Vec3f offset_origin(const Vec3f& p, const Vec3f& p_error, const Vec3f& n,

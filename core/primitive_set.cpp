@@ -12,9 +12,39 @@ const char* prim_kind_name(PrimKind kind) {
         return "sphere";
     case PrimKind::Cone:
         return "cone";
+    case PrimKind::MovingTriangle:
+        return "moving_triangle";
+    case PrimKind::MovingSphere:
+        return "moving_sphere";
     }
     return "?";
 }
+
+namespace {
+
+Bounds3f triangle_box(const TriangleData& t) {
+    Bounds3f b;
+    b.extend(t.v0);
+    b.extend(t.v1);
+    b.extend(t.v2);
+    return b;
+}
+
+/// Rounded outwards so the box contains every float point of the surface.
+Bounds3f sphere_box(const Vec3f& center, float radius) {
+    Bounds3f b;
+    b.lo = Vec3f(next_down(center.x - radius), next_down(center.y - radius),
+                 next_down(center.z - radius));
+    b.hi =
+        Vec3f(next_up(center.x + radius), next_up(center.y + radius), next_up(center.z + radius));
+    return b;
+}
+
+bool finite_triangle(const TriangleData& t) {
+    return is_finite(t.v0) && is_finite(t.v1) && is_finite(t.v2);
+}
+
+} // namespace
 
 uint32_t PrimitiveSet::push(PrimKind kind, uint32_t local, const Bounds3f& b, uint32_t material) {
     ACCELBENCH_CHECK_OP(m_kind.size(), <, size_t(kNoPrimitive));
@@ -43,14 +73,108 @@ uint32_t PrimitiveSet::add_triangle(const Vec3f& v0, const Vec3f& v1, const Vec3
 }
 
 uint32_t PrimitiveSet::add_sphere(const Vec3f& center, float radius, uint32_t material) {
-    Bounds3f b;
-    // Round outwards so the box contains every float point of the surface.
-    b.lo = Vec3f(next_down(center.x - radius), next_down(center.y - radius),
-                 next_down(center.z - radius));
-    b.hi =
-        Vec3f(next_up(center.x + radius), next_up(center.y + radius), next_up(center.z + radius));
+    const Bounds3f b = sphere_box(center, radius);
     m_spheres.push_back({center, radius});
     return push(PrimKind::Sphere, uint32_t(m_spheres.size() - 1), b, material);
+}
+
+uint32_t PrimitiveSet::add_moving_triangle(const TriangleData& v, const TriangleData& d,
+                                           uint32_t material, const Vec3f* normals) {
+    m_moving_triangles.push_back({v, d});
+    const uint32_t local = uint32_t(m_moving_triangles.size() - 1);
+    // Each evaluated coordinate v + s*d is monotone in s (rounding is monotone), so the
+    // triangle at any s in [0, 1] lies in the union of its boxes at s = 0 and s = 1: the
+    // bounds are exact for linear motion.
+    const MovingTriangleData& m = m_moving_triangles.back();
+    Bounds3f b = triangle_box(m.at0);
+    b.extend(
+        triangle_box({moved(v.v0, d.v0, 1.0f), moved(v.v1, d.v1, 1.0f), moved(v.v2, d.v2, 1.0f)}));
+    if (normals) {
+        m_moving_triangle_normals.push_back(int32_t(m_normals.size()));
+        for (int k = 0; k < 3; ++k) m_normals.push_back(glm::normalize(normals[k]));
+    } else {
+        m_moving_triangle_normals.push_back(-1);
+    }
+    return push(PrimKind::MovingTriangle, local, b, material);
+}
+
+uint32_t PrimitiveSet::add_moving_sphere(const Vec3f& center, const Vec3f& delta, float radius,
+                                         uint32_t material) {
+    // Same monotonicity argument as for triangles: the boxes at s = 0 and s = 1 bound it all.
+    const float r = std::fabs(radius);
+    Bounds3f b = sphere_box(center, r);
+    b.extend(sphere_box(moved(center, delta, 1.0f), r));
+    m_moving_spheres.push_back({center, radius, delta});
+    return push(PrimKind::MovingSphere, uint32_t(m_moving_spheres.size() - 1), b, material);
+}
+
+bool PrimitiveSet::translate_over_shutter(uint32_t first, const Vec3f& displacement) {
+    if (first >= size()) return true;
+    if (!is_finite(displacement)) return false;
+    if (displacement == Vec3f(0.0f)) return true;
+    // Check everything before changing anything: kinds, tail position, finite keys.
+    size_t tris = 0, spheres = 0;
+    for (uint32_t i = first; i < size(); ++i) {
+        if (m_kind[i] == PrimKind::Triangle) {
+            const TriangleData& t = m_triangles[m_local[i]];
+            if (!finite_triangle({moved(t.v0, displacement, 1.0f), moved(t.v1, displacement, 1.0f),
+                                  moved(t.v2, displacement, 1.0f)}))
+                return false;
+            ++tris;
+        } else if (m_kind[i] == PrimKind::Sphere) {
+            if (!is_finite(moved(m_spheres[m_local[i]].center, displacement, 1.0f))) return false;
+            ++spheres;
+        } else {
+            return false;
+        }
+    }
+    struct Saved {
+        PrimKind kind;
+        uint32_t material;
+        TriangleData tri;
+        SphereData sphere;
+        bool has_normals;
+        Vec3f normals[3];
+    };
+    std::vector<Saved> saved;
+    size_t normals_from = m_normals.size();
+    for (uint32_t i = first; i < size(); ++i) {
+        Saved s{m_kind[i], m_material[i], {}, {}, false, {}};
+        const uint32_t j = m_local[i];
+        if (s.kind == PrimKind::Triangle) {
+            // The object's primitives are the last of their kind (checked by the caller's
+            // contract; a violation would corrupt other primitives, so check it here too).
+            ACCELBENCH_CHECK_OP(size_t(j), >=, m_triangles.size() - tris);
+            s.tri = m_triangles[j];
+            if (m_triangle_normals[j] >= 0) {
+                s.has_normals = true;
+                const size_t n = size_t(m_triangle_normals[j]);
+                normals_from = std::min(normals_from, n);
+                for (int k = 0; k < 3; ++k) s.normals[k] = m_normals[n + size_t(k)];
+            }
+        } else {
+            ACCELBENCH_CHECK_OP(size_t(j), >=, m_spheres.size() - spheres);
+            s.sphere = m_spheres[j];
+        }
+        saved.push_back(s);
+    }
+    m_triangles.resize(m_triangles.size() - tris);
+    m_triangle_normals.resize(m_triangles.size());
+    m_spheres.resize(m_spheres.size() - spheres);
+    m_normals.resize(normals_from);
+    m_kind.resize(first);
+    m_local.resize(first);
+    m_bounds.resize(first);
+    m_material.resize(first);
+    // m_total keeps the static boxes, which the shutter bounds contain; push() extends it.
+    const TriangleData d{displacement, displacement, displacement};
+    for (const Saved& s : saved) {
+        if (s.kind == PrimKind::Triangle)
+            add_moving_triangle(s.tri, d, s.material, s.has_normals ? s.normals : nullptr);
+        else
+            add_moving_sphere(s.sphere.center, displacement, s.sphere.radius, s.material);
+    }
+    return true;
 }
 
 uint32_t PrimitiveSet::add_cone(const Vec3f& base, float base_radius, const Vec3f& apex,
@@ -74,6 +198,10 @@ size_t PrimitiveSet::count(PrimKind k) const {
         return m_spheres.size();
     case PrimKind::Cone:
         return m_cones.size();
+    case PrimKind::MovingTriangle:
+        return m_moving_triangles.size();
+    case PrimKind::MovingSphere:
+        return m_moving_spheres.size();
     }
     return 0;
 }
@@ -85,9 +213,13 @@ SurfacePoint PrimitiveSet::surface(const Ray& ray, const Hit& hit) const {
     sp.position_error = gamma_bound(6) * (glm::abs(ray.origin) + glm::abs(hit.t * ray.direction));
     sp.material = m_material[hit.prim];
     const uint32_t j = m_local[hit.prim];
-    switch (m_kind[hit.prim]) {
+    switch (static_kind(m_kind[hit.prim])) {
     case PrimKind::Triangle: {
-        const TriangleData& t = m_triangles[j];
+        // A moving triangle is shaded where it was at the ray's time.
+        const TriangleData t = triangle_at(hit.prim, ray.time);
+        const int32_t normals = m_kind[hit.prim] == PrimKind::Triangle
+                                    ? m_triangle_normals[j]
+                                    : m_moving_triangle_normals[j];
         const float w = 1.0f - hit.u - hit.v;
         sp.position = w * t.v0 + hit.u * t.v1 + hit.v * t.v2;
         // Barycentric interpolation (pbrt-v3 sec. 3.9.4): gamma(7) of the weighted magnitudes.
@@ -95,15 +227,15 @@ SurfacePoint PrimitiveSet::surface(const Ray& ray, const Hit& hit) const {
             gamma_bound(7) * (glm::abs(w * t.v0) + glm::abs(hit.u * t.v1) + glm::abs(hit.v * t.v2));
         sp.geometric_normal = glm::normalize(glm::cross(t.v1 - t.v0, t.v2 - t.v0));
         sp.shading_normal = sp.geometric_normal;
-        if (m_triangle_normals[j] >= 0) {
-            const Vec3f* n = &m_normals[size_t(m_triangle_normals[j])];
+        if (normals >= 0) {
+            const Vec3f* n = &m_normals[size_t(normals)];
             const Vec3f ns = w * n[0] + hit.u * n[1] + hit.v * n[2];
             if (glm::dot(ns, ns) > 0.0f) sp.shading_normal = glm::normalize(ns);
         }
         break;
     }
     case PrimKind::Sphere: {
-        const SphereData& s = m_spheres[j];
+        const SphereData s = sphere_at(hit.prim, ray.time);
         sp.geometric_normal = glm::normalize(sp.position - s.center);
         if (s.radius < 0.0f) sp.geometric_normal = -sp.geometric_normal;
         sp.shading_normal = sp.geometric_normal;
@@ -126,6 +258,9 @@ SurfacePoint PrimitiveSet::surface(const Ray& ray, const Hit& hit) const {
         sp.shading_normal = sp.geometric_normal;
         break;
     }
+    case PrimKind::MovingTriangle:
+    case PrimKind::MovingSphere:
+        break; // mapped to their static kinds above
     }
     return sp;
 }

@@ -9,10 +9,32 @@
 
 namespace accelbench {
 
-enum class PrimKind : uint8_t { Triangle, Sphere, Cone };
+/// Primitive kinds. The moving kinds (linear translation over the shutter, issue #7) live in
+/// their own arrays so the static paths pay nothing for motion blur.
+enum class PrimKind : uint8_t { Triangle, Sphere, Cone, MovingTriangle, MovingSphere };
 
-/// Human-readable kind name ("triangle", "sphere", "cone").
+/// Human-readable kind name ("triangle", "sphere", "cone", "moving_triangle", "moving_sphere").
 const char* prim_kind_name(PrimKind kind);
+
+/// The kind a primitive is at any one instant: MovingTriangle -> Triangle,
+/// MovingSphere -> Sphere, static kinds unchanged.
+inline PrimKind static_kind(PrimKind kind) {
+    return kind == PrimKind::MovingTriangle ? PrimKind::Triangle
+           : kind == PrimKind::MovingSphere ? PrimKind::Sphere
+                                            : kind;
+}
+
+/// A ray's time as moving primitives use it: clamped to the shutter [0, 1], NaN as 0, so a
+/// moving primitive never leaves the bounds it was built with.
+inline float shutter_time(float time) {
+    return time >= 0.0f ? (time <= 1.0f ? time : 1.0f) : 0.0f;
+}
+/// Position p + s*d of a point moving by d over the shutter, at clamped time s. Fixed operation
+/// order (the project compiles with -ffp-contract=off), so s = 0 gives p and s = 1 gives
+/// fl(p + d) exactly, and each component is monotone in s.
+inline Vec3f moved(const Vec3f& p, const Vec3f& d, float s) {
+    return Vec3f(p.x + s * d.x, p.y + s * d.y, p.z + s * d.z);
+}
 
 /// Triangle kernel choice (an accuracy knob; watertight is the default).
 enum class TriangleTest : uint8_t { Watertight, MollerTrumbore, Double };
@@ -25,6 +47,17 @@ struct TriangleData {
 struct SphereData {
     Vec3f center;
     float radius;
+};
+/// A triangle moving linearly: vertex k is at `at0.vk + s * delta.vk` at shutter time s.
+struct MovingTriangleData {
+    TriangleData at0;   ///< vertices at time 0
+    TriangleData delta; ///< displacement of each vertex over the shutter
+};
+/// A sphere whose centre moves linearly: `center + s * delta` at shutter time s.
+struct MovingSphereData {
+    Vec3f center; ///< centre at time 0
+    float radius;
+    Vec3f delta; ///< displacement of the centre over the shutter
 };
 struct ConeData {
     Vec3f base;
@@ -54,12 +87,27 @@ public:
     uint32_t add_sphere(const Vec3f& center, float radius, uint32_t material);
     uint32_t add_cone(const Vec3f& base, float base_radius, const Vec3f& apex, float apex_radius,
                       uint32_t material);
+    /// A triangle moving linearly over the shutter: vertices `v` at time 0, displaced by `d`
+    /// (per vertex) at time 1. Its bounds cover the whole shutter. Inputs and v + d finite.
+    uint32_t add_moving_triangle(const TriangleData& v, const TriangleData& d, uint32_t material,
+                                 const Vec3f* normals = nullptr);
+    /// A sphere whose centre moves from `center` (time 0) to `center + delta` (time 1).
+    uint32_t add_moving_sphere(const Vec3f& center, const Vec3f& delta, float radius,
+                               uint32_t material);
+    /// Give primitives [first, size()), which must be the last ones added (one scene object),
+    /// a linear translation by `displacement` over the shutter, keeping their indices. Zero
+    /// displacement leaves them static. Returns false, changing nothing, if one of them is a
+    /// cone or already moving, or a displaced coordinate is not finite.
+    bool translate_over_shutter(uint32_t first, const Vec3f& displacement);
+    /// Whether any primitive moves (the scene then needs kCapMotionBlur).
+    bool has_motion() const { return !m_moving_triangles.empty() || !m_moving_spheres.empty(); }
 
     size_t size() const { return m_kind.size(); }
     bool empty() const { return m_kind.empty(); }
     PrimKind kind(uint32_t i) const { return m_kind[i]; }
     /// Index of primitive i among the primitives of its own kind.
     uint32_t local_index(uint32_t i) const { return m_local[i]; }
+    /// Bounds of primitive i; for a moving primitive, over the whole shutter [0, 1].
     const Bounds3f& bounds(uint32_t i) const { return m_bounds[i]; }
     Vec3f centroid(uint32_t i) const { return m_bounds[i].center(); }
     /// Union of all primitive bounds.
@@ -71,6 +119,24 @@ public:
     const TriangleData& triangle(uint32_t i) const { return m_triangles[m_local[i]]; }
     const SphereData& sphere(uint32_t i) const { return m_spheres[m_local[i]]; }
     const ConeData& cone(uint32_t i) const { return m_cones[m_local[i]]; }
+    const MovingTriangleData& moving_triangle(uint32_t i) const {
+        return m_moving_triangles[m_local[i]];
+    }
+    const MovingSphereData& moving_sphere(uint32_t i) const { return m_moving_spheres[m_local[i]]; }
+    /// Triangle i (Triangle or MovingTriangle) as the kernels see it at ray time `time`.
+    TriangleData triangle_at(uint32_t i, float time) const {
+        if (m_kind[i] == PrimKind::Triangle) return m_triangles[m_local[i]];
+        const MovingTriangleData& m = m_moving_triangles[m_local[i]];
+        const float s = shutter_time(time);
+        return {moved(m.at0.v0, m.delta.v0, s), moved(m.at0.v1, m.delta.v1, s),
+                moved(m.at0.v2, m.delta.v2, s)};
+    }
+    /// Sphere i (Sphere or MovingSphere) as the kernels see it at ray time `time`.
+    SphereData sphere_at(uint32_t i, float time) const {
+        if (m_kind[i] == PrimKind::Sphere) return m_spheres[m_local[i]];
+        const MovingSphereData& m = m_moving_spheres[m_local[i]];
+        return {moved(m.center, m.delta, shutter_time(time)), m.radius};
+    }
 
     TriangleTest triangle_test() const { return m_triangle_test; }
     SphereTest sphere_test() const { return m_sphere_test; }
@@ -81,8 +147,48 @@ public:
     /// tie rule against `hit`, update `hit`, shrink r.ray.tmax to the new t and return true.
     bool intersect(uint32_t i, PreparedRay& r, Hit& hit) const {
         KernelHit k;
-        if (!kernel(i, r, k)) return false;
-        if (!(k.t >= r.ray.tmin && k.t <= r.ray.tmax)) return false;
+        return kernel(i, r, k) && commit_hit(i, k, r, hit);
+    }
+    /// Any hit of primitive i in [r.ray.tmin, r.ray.tmax].
+    bool occluded(uint32_t i, const PreparedRay& r) const {
+        KernelHit k;
+        return kernel(i, r, k) && in_interval(k, r);
+    }
+
+    /// Fast path for accelerators over a set of static triangles only (kind Triangle for every
+    /// primitive), with the triangle test `kTest` == triangle_test() fixed at compile time and
+    /// `t` an exact copy of triangle(i) held by the caller (e.g. in leaf order). The same kernel
+    /// on the same operands, then the same interval, tie and commit rules as intersect(), so
+    /// the result is bit-identical to intersect(i, r, hit).
+    template <TriangleTest kTest>
+    static bool intersect_triangle(uint32_t i, const TriangleData& t, PreparedRay& r, Hit& hit) {
+        KernelHit k;
+        return triangle_kernel_of<kTest>(r, t, k) && commit_hit(i, k, r, hit);
+    }
+    /// occluded() counterpart of intersect_triangle(): bit-identical to occluded(i, r).
+    template <TriangleTest kTest>
+    static bool occluded_triangle(const TriangleData& t, const PreparedRay& r) {
+        KernelHit k;
+        return triangle_kernel_of<kTest>(r, t, k) && in_interval(k, r);
+    }
+    /// The triangle kernel selected by `kTest` (the one kernel() runs for that test).
+    template <TriangleTest kTest>
+    static bool triangle_kernel_of(const PreparedRay& r, const TriangleData& t, KernelHit& k) {
+        if constexpr (kTest == TriangleTest::Watertight)
+            return intersect_triangle_watertight(r, t.v0, t.v1, t.v2, k);
+        else if constexpr (kTest == TriangleTest::MollerTrumbore)
+            return intersect_triangle_moller(r, t.v0, t.v1, t.v2, k);
+        else
+            return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
+    }
+    /// Whether kernel hit `k` lies in the closed interval [r.ray.tmin, r.ray.tmax].
+    static bool in_interval(const KernelHit& k, const PreparedRay& r) {
+        return k.t >= r.ray.tmin && k.t <= r.ray.tmax;
+    }
+    /// The interval and tie rules for kernel hit `k` of primitive i: if it wins, update `hit`,
+    /// shrink r.ray.tmax to k.t and return true.
+    static bool commit_hit(uint32_t i, const KernelHit& k, PreparedRay& r, Hit& hit) {
+        if (!in_interval(k, r)) return false;
         if (!closer(k.t, i, hit)) return false;
         hit.t = k.t;
         hit.prim = i;
@@ -91,40 +197,47 @@ public:
         r.ray.tmax = k.t;
         return true;
     }
-    /// Any hit of primitive i in [r.ray.tmin, r.ray.tmax].
-    bool occluded(uint32_t i, const PreparedRay& r) const {
-        KernelHit k;
-        return kernel(i, r, k) && k.t >= r.ray.tmin && k.t <= r.ray.tmax;
-    }
 
     /// Surface point of a hit found on this set, for shading.
     SurfacePoint surface(const Ray& ray, const Hit& hit) const;
 
 private:
+    bool triangle_kernel(const PreparedRay& r, const TriangleData& t, KernelHit& k) const {
+        switch (m_triangle_test) {
+        case TriangleTest::Watertight:
+            return intersect_triangle_watertight(r, t.v0, t.v1, t.v2, k);
+        case TriangleTest::MollerTrumbore:
+            return intersect_triangle_moller(r, t.v0, t.v1, t.v2, k);
+        case TriangleTest::Double:
+            return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
+        }
+        return false;
+    }
+    bool sphere_kernel(const PreparedRay& r, const Vec3f& center, float radius,
+                       KernelHit& k) const {
+        return m_sphere_test == SphereTest::Stable ? intersect_sphere_stable(r, center, radius, k)
+                                                   : intersect_sphere_naive(r, center, radius, k);
+    }
     bool kernel(uint32_t i, const PreparedRay& r, KernelHit& k) const {
         const uint32_t j = m_local[i];
         switch (m_kind[i]) {
-        case PrimKind::Triangle: {
-            const TriangleData& t = m_triangles[j];
-            switch (m_triangle_test) {
-            case TriangleTest::Watertight:
-                return intersect_triangle_watertight(r, t.v0, t.v1, t.v2, k);
-            case TriangleTest::MollerTrumbore:
-                return intersect_triangle_moller(r, t.v0, t.v1, t.v2, k);
-            case TriangleTest::Double:
-                return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
-            }
-            return false;
-        }
+        case PrimKind::Triangle:
+            return triangle_kernel(r, m_triangles[j], k);
         case PrimKind::Sphere: {
             const SphereData& s = m_spheres[j];
-            return m_sphere_test == SphereTest::Stable
-                       ? intersect_sphere_stable(r, s.center, s.radius, k)
-                       : intersect_sphere_naive(r, s.center, s.radius, k);
+            return sphere_kernel(r, s.center, s.radius, k);
         }
         case PrimKind::Cone: {
             const ConeData& c = m_cones[j];
             return intersect_cone(r, c.base, c.base_radius, c.apex, c.apex_radius, k);
+        }
+        case PrimKind::MovingTriangle:
+            // The vertices at the ray's time, then the static kernel on them.
+            return triangle_kernel(r, triangle_at(i, r.ray.time), k);
+        case PrimKind::MovingSphere: {
+            const MovingSphereData& m = m_moving_spheres[j];
+            return sphere_kernel(r, moved(m.center, m.delta, shutter_time(r.ray.time)), m.radius,
+                                 k);
         }
         }
         return false;
@@ -140,6 +253,9 @@ private:
     std::vector<Vec3f> m_normals;            ///< three per triangle that has vertex normals
     std::vector<SphereData> m_spheres;
     std::vector<ConeData> m_cones;
+    std::vector<MovingTriangleData> m_moving_triangles;
+    std::vector<int32_t> m_moving_triangle_normals; ///< per moving triangle: into m_normals or -1
+    std::vector<MovingSphereData> m_moving_spheres;
     Bounds3f m_total;
     TriangleTest m_triangle_test = TriangleTest::Watertight;
     SphereTest m_sphere_test = SphereTest::Stable;

@@ -1,5 +1,8 @@
 #include "core/scene.h"
 
+#include "core/sampling.h"
+
+#include <algorithm>
 #include <cmath>
 
 namespace accelbench {
@@ -21,6 +24,101 @@ Ray Camera::generate(float px, float py) const {
     return r;
 }
 
+Ray Camera::generate_lens(float px, float py, float lu, float lv) const {
+    Ray r = generate(px, py);
+    if (!has_lens()) return r;
+    const Vec3f forward = glm::normalize(at - from);
+    const Vec3f right = glm::normalize(glm::cross(forward, up));
+    const Vec3f true_up = glm::cross(right, forward);
+    const float focus = focus_distance > 0.0f ? focus_distance : glm::length(at - from);
+    // The pinhole ray meets the focus plane (distance `focus` along forward) here; every lens
+    // position aims at that point, so the focus plane stays sharp.
+    const Vec3f focus_point = from + (focus / glm::dot(r.direction, forward)) * r.direction;
+    const Vec2f d = aperture * concentric_disk(lu, lv);
+    r.origin = from + d.x * right + d.y * true_up;
+    r.direction = glm::normalize(focus_point - r.origin);
+    return r;
+}
+
+Vec3f Material::color_at(const Vec3f& p, const Vec3f& n) const {
+    if (!(checker_size > 0.0f)) return color;
+    // The axis most aligned with the normal is dropped: on an axis-aligned plane its coordinate
+    // sits on a cell boundary and rounding would flip the parity.
+    const Vec3f an = glm::abs(n);
+    const int drop = an.x >= an.y && an.x >= an.z ? 0 : (an.y >= an.z ? 1 : 2);
+    long parity = 0;
+    for (int k = 0; k < 3; ++k)
+        if (k != drop) parity += long(std::floor(p[k] / checker_size));
+    return (parity & 1) ? checker_color : color;
+}
+
+const char* light_shape_name(LightShape shape) {
+    switch (shape) {
+    case LightShape::Point:
+        return "point";
+    case LightShape::Rectangle:
+        return "rectangle";
+    case LightShape::Disk:
+        return "disk";
+    case LightShape::Sphere:
+        return "sphere";
+    }
+    return "?";
+}
+
+const char* pixel_filter_name(PixelFilter f) {
+    switch (f) {
+    case PixelFilter::Box:
+        return "box";
+    case PixelFilter::Tent:
+        return "tent";
+    case PixelFilter::Gaussian:
+        return "gaussian";
+    }
+    return "?";
+}
+
+Vec3f Light::sample(float u, float v) const {
+    switch (shape) {
+    case LightShape::Point:
+        return position;
+    case LightShape::Rectangle:
+        return position + (u - 0.5f) * edge_u + (v - 0.5f) * edge_v;
+    case LightShape::Disk: {
+        Vec3f t, b;
+        tangent_frame(normal, t, b);
+        const Vec2f d = radius * concentric_disk(u, v);
+        return position + d.x * t + d.y * b;
+    }
+    case LightShape::Sphere:
+        return position + radius * sample_sphere(u, v);
+    }
+    return position;
+}
+
+namespace {
+
+/// PrimitiveSet::has_motion() when the PrimitiveSet provides it (the motion-blur work adds it),
+/// otherwise no primitive can move.
+template <class Prims> bool prims_have_motion(const Prims& prims) {
+    if constexpr (requires { prims.has_motion(); })
+        return prims.has_motion();
+    else
+        return false;
+}
+
+} // namespace
+
+Vec3f Scene::background_color(const Vec3f& d) const {
+    if (!sky) return background;
+    const float s = std::pow(1.0f - std::clamp(glm::dot(d, sky->up), 0.0f, 1.0f), sky->exponent);
+    return sky->zenith + (sky->horizon - sky->zenith) * s;
+}
+
+bool Scene::has_motion() const {
+    return prims_have_motion(prims);
+}
+
 Camera frame_bounds(const Bounds3f& b, int width, int height) {
     Camera cam;
     cam.width = width;
@@ -38,8 +136,8 @@ Camera frame_bounds(const Bounds3f& b, int width, int height) {
     return cam;
 }
 
-PointLight default_light(const Camera& cam, const Bounds3f& b) {
-    PointLight l;
+Light default_light(const Camera& cam, const Bounds3f& b) {
+    Light l;
     const float radius = 0.5f * glm::length(b.extent());
     l.position = cam.from + Vec3f(-0.5f, 1.0f, 0.25f) * (radius > 0.0f ? radius : 1.0f);
     l.color = Vec3f(1.0f);

@@ -9,8 +9,10 @@
 
 namespace accelbench {
 
-/// Pinhole camera with the NFF conventions: `fov_deg` is the full vertical field of view
-/// measured between the centres of the top and bottom pixel rows; pixels are square.
+/// Camera with the NFF conventions: `fov_deg` is the full vertical field of view measured
+/// between the centres of the top and bottom pixel rows; pixels are square. A pinhole unless
+/// `aperture` > 0, then a thin lens (Cook, Porter & Carpenter 1984; Potmesil & Chakravarty 1981)
+/// focused on the plane at `focus_distance` along the view direction.
 struct Camera {
     Vec3f from{0.0f, 0.0f, 5.0f};
     Vec3f at{0.0f};
@@ -19,10 +21,19 @@ struct Camera {
     float hither = 0.0f;
     int width = 256;
     int height = 256;
+    float aperture = 0.0f;       ///< lens radius in world units; 0 = pinhole
+    float focus_distance = 0.0f; ///< world units along the view direction; 0 = |at - from|
+    float shutter_open = 0.0f;   ///< shutter interval in the motion's time units, within [0, 1]
+    float shutter_close = 1.0f;
 
     /// Primary ray through continuous image position (px, py): pixel (i, j) covers
     /// [i, i+1) x [j, j+1), row 0 at the top. The direction is unit length, tmin = hither.
     Ray generate(float px, float py) const;
+    /// Thin-lens ray through (px, py) from lens position (lu, lv) in [0,1)^2 (mapped
+    /// concentrically to the lens disk); equals generate() when aperture is 0.
+    Ray generate_lens(float px, float py, float lu, float lv) const;
+    /// True for a thin lens (aperture > 0).
+    bool has_lens() const { return aperture > 0.0f; }
 };
 
 /// NFF's Whitted material: colour, diffuse and specular weights (Ks also weights the mirror
@@ -36,11 +47,52 @@ struct Material {
     float transmittance = 0.0f;
     float ior = 1.0f;
     Vec3f emission{0.0f};
+    /// Glossy reflection / translucency: directions are drawn uniformly in a cone of half-angle
+    /// roughness * 90 degrees around the mirror / refraction direction; 0 = perfect specular.
+    float roughness = 0.0f;
+    /// Rays per glossy or translucent interaction at a camera ray's hit (deeper hits spawn one).
+    int samples = 1;
+    /// Checkerboard: when `checker_size` > 0 the colour alternates with `checker_color` over
+    /// cubes of that size, on the two world axes closest to the surface's tangent plane.
+    float checker_size = 0.0f;
+    Vec3f checker_color{0.0f};
+
+    /// Diffuse colour at world position p with unit geometric normal n.
+    Vec3f color_at(const Vec3f& p, const Vec3f& n) const;
 };
 
-struct PointLight {
-    Vec3f position{0.0f};
-    Vec3f color{1.0f};
+/// Light shapes: a point, or an area light sampled with `samples` stratified shadow rays.
+enum class LightShape : uint8_t { Point, Rectangle, Disk, Sphere };
+
+/// Light name ("point", "rectangle", "disk", "sphere").
+const char* light_shape_name(LightShape shape);
+
+/// A light without falloff (NFF convention). An area light spreads `color` evenly over its
+/// shape: each of its N samples carries color / N. Lights are not geometry (rays do not hit
+/// them); give an emissive object to make one visible.
+struct Light {
+    Vec3f position{0.0f}; ///< the point, or the centre of the shape
+    Vec3f color{1.0f};    ///< (position and colour first: {position, color} is a point light)
+    LightShape shape = LightShape::Point;
+    Vec3f edge_u{0.0f}, edge_v{0.0f}; ///< rectangle: full edge vectors, centred on position
+    Vec3f normal{0.0f, -1.0f, 0.0f};  ///< disk: unit normal
+    float radius = 0.0f;              ///< disk and sphere
+    int samples = 1;                  ///< area lights: shadow rays per shading point
+
+    bool is_area() const { return shape != LightShape::Point; }
+    /// Point of the light for sample (u, v) in [0,1)^2 (area-uniform); the centre for a point.
+    Vec3f sample(float u, float v) const;
+};
+using PointLight = Light; ///< older name: a Light defaults to a point light
+
+/// Background: a flat colour, or a sky gradient over the angle to `up`:
+/// c(d) = zenith + (horizon - zenith) * (1 - max(0, dot(d, up)))^exponent (Kensler's sky is
+/// horizon (0.7, 0.6, 1), zenith 0, exponent 4, up +z).
+struct SkyGradient {
+    Vec3f zenith{0.0f};
+    Vec3f horizon{1.0f};
+    Vec3f up{0.0f, 1.0f, 0.0f}; ///< unit length
+    float exponent = 1.0f;
 };
 
 /// Infinite plane dot(normal, p) = offset, tested by the scene for every accelerator alike.
@@ -57,18 +109,28 @@ struct SceneCounts {
     size_t degenerate_dropped = 0;            ///< zero-area triangles dropped by the loader
 };
 
+/// Pixel filters, applied by filter importance sampling (Ernst et al. 2006): sample positions
+/// are drawn from the filter around the pixel centre and averaged with equal weights, so every
+/// pixel is computed from its own samples only. Box: the pixel square; tent: radius 1 pixel;
+/// Gaussian: sigma 0.5 pixel truncated at radius 1.5 pixels.
+enum class PixelFilter : uint8_t { Box, Tent, Gaussian };
+/// Filter name ("box", "tent", "gaussian").
+const char* pixel_filter_name(PixelFilter f);
+
 struct RenderSettings {
     int max_depth = 5; ///< maximum ray-tree depth, primary rays being level 1 (SPD convention)
     int spp = 1;       ///< samples per pixel
     uint64_t seed = 1;
+    PixelFilter filter = PixelFilter::Box; ///< shape the pixel's samples are drawn from
 };
 
 struct Scene {
     std::string source; ///< file name or generator spec it came from
     Camera camera;
-    Vec3f background{0.0f};
+    Vec3f background{0.0f};          ///< flat background (without `sky`)
+    std::optional<SkyGradient> sky;  ///< background gradient, replaces `background`
     std::vector<Material> materials; ///< never empty after loading: index 0 is the default
-    std::vector<PointLight> lights;
+    std::vector<Light> lights;
     PrimitiveSet prims;
     std::vector<Plane> planes;
     SceneCounts counts;
@@ -77,12 +139,17 @@ struct Scene {
 
     /// Bounds of the primitives and, for planes, nothing (they are infinite).
     Bounds3f bounds() const { return prims.total_bounds(); }
+    /// Colour of a ray with unit direction `d` that hits nothing.
+    Vec3f background_color(const Vec3f& d) const;
+    /// True when some primitive moves over the shutter interval (the PrimitiveSet's own motion
+    /// flag, once the PrimitiveSet has one: PrimitiveSet::has_motion()).
+    bool has_motion() const;
 };
 
 /// A default camera that frames `b` from the +z side (slightly above, to the right), and a
 /// default point light near it; used for bare meshes.
 Camera frame_bounds(const Bounds3f& b, int width = 512, int height = 512);
-PointLight default_light(const Camera& cam, const Bounds3f& b);
+Light default_light(const Camera& cam, const Bounds3f& b);
 
 /// Closest hit among the scene's infinite planes in [ray.tmin, ray.tmax]; the hit's prim is
 /// kPlaneBase + plane index.

@@ -5,6 +5,7 @@
 #include "integrators/random.h"
 #include "integrators/whitted.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace accelbench {
@@ -29,11 +30,27 @@ float scene_radius(const Scene& scene) {
     return r > 0.0f ? r : 1.0f;
 }
 
-Ray ray_towards(const Vec3f& origin, const Vec3f& target) {
+Ray ray_towards(const Vec3f& origin, const Vec3f& target, float time) {
     Ray r;
     r.origin = origin;
     r.direction = target - origin;
+    r.time = time;
     return r;
+}
+
+/// Ray time of ray i of a class (`stream` tells classes apart): 0 in a static scene; in a
+/// scene with motion, uniform in [0, 1] from its own random stream (so positions and
+/// directions are those of the static scene), with ray 0 at exactly 0 and ray 1 at exactly 1,
+/// the shutter ends. `stratified` puts ray i in the i-th of `count` equal time strata.
+float ray_time(const Scene& scene, size_t i, size_t count, uint64_t seed, uint32_t stream,
+               bool stratified) {
+    if (!scene.prims.has_motion()) return 0.0f;
+    if (i == 0) return 0.0f;
+    if (i == 1) return 1.0f;
+    SampleRng rng(seed, i, 1, stream);
+    const float u = rng.next();
+    const float t = stratified ? (float(i) + u) / float(count) : u;
+    return std::min(t, 1.0f);
 }
 
 } // namespace
@@ -44,7 +61,9 @@ std::vector<Ray> primary_rays(const Scene& scene, size_t count, uint64_t seed) {
     const Camera& cam = scene.camera;
     for (size_t i = 0; i < count; ++i) {
         SampleRng rng(seed, i, 0, 1);
-        rays.push_back(cam.generate(rng.next() * float(cam.width), rng.next() * float(cam.height)));
+        Ray r = cam.generate(rng.next() * float(cam.width), rng.next() * float(cam.height));
+        r.time = ray_time(scene, i, count, seed, 1, /*stratified=*/true);
+        rays.push_back(r);
     }
     return rays;
 }
@@ -59,6 +78,7 @@ std::vector<Ray> random_rays(const Scene& scene, size_t count, uint64_t seed) {
         Ray r;
         r.origin = lo + Vec3f(rng.next(), rng.next(), rng.next()) * ext;
         r.direction = uniform_direction(rng);
+        r.time = ray_time(scene, i, count, seed, 2, /*stratified=*/false);
         rays.push_back(r);
     }
     return rays;
@@ -75,19 +95,22 @@ std::vector<Ray> edge_rays(const Scene& scene, size_t count, uint64_t seed) {
         const uint32_t p = uint32_t(rng.next() * float(prims.size())) % uint32_t(prims.size());
         const int mode = int(rng.next() * 4.0f);
         const Vec3f from_dir = uniform_direction(rng);
-        if (prims.kind(p) == PrimKind::Triangle) {
-            const TriangleData& t = prims.triangle(p);
+        // Moving primitives are aimed at where they are at the ray's time.
+        const float time = ray_time(scene, i, count, seed, 3, /*stratified=*/false);
+        const PrimKind kind = static_kind(prims.kind(p));
+        if (kind == PrimKind::Triangle) {
+            const TriangleData t = prims.triangle_at(p, time);
             const Vec3f v[3] = {t.v0, t.v1, t.v2};
             const int k = int(rng.next() * 3.0f) % 3;
             if (mode == 0) { // exactly at a vertex
-                rays.push_back(ray_towards(v[k] + radius * from_dir, v[k]));
+                rays.push_back(ray_towards(v[k] + radius * from_dir, v[k], time));
             } else if (mode == 1) { // at the midpoint of an edge
                 const Vec3f m = 0.5f * (v[k] + v[(k + 1) % 3]);
-                rays.push_back(ray_towards(m + radius * from_dir, m));
+                rays.push_back(ray_towards(m + radius * from_dir, m, time));
             } else if (mode == 2) { // at a random point of an edge
                 const float s = rng.next();
                 const Vec3f m = v[k] + s * (v[(k + 1) % 3] - v[k]);
-                rays.push_back(ray_towards(m + radius * from_dir, m));
+                rays.push_back(ray_towards(m + radius * from_dir, m, time));
             } else { // grazing: nearly in the triangle's plane, through its centroid
                 const Vec3f c = (t.v0 + t.v1 + t.v2) / 3.0f;
                 const Vec3f n = glm::cross(t.v1 - t.v0, t.v2 - t.v0);
@@ -96,20 +119,21 @@ std::vector<Ray> edge_rays(const Scene& scene, size_t count, uint64_t seed) {
                 const Vec3f in_plane = glm::normalize(v[k] - c + 1e-20f * nn);
                 const float lift = (rng.next() - 0.5f) * 2e-3f;
                 const Vec3f dir = glm::normalize(-in_plane + lift * nn);
-                rays.push_back(ray_towards(c - radius * dir, c));
+                rays.push_back(ray_towards(c - radius * dir, c, time));
             }
         } else {
             // Tangent to the sphere or cone's bounding sphere: impact parameter = radius.
             const Bounds3f& b = prims.bounds(p);
             Vec3f center = b.center();
             float r = 0.5f * (b.hi.x - b.lo.x);
-            if (prims.kind(p) == PrimKind::Sphere) {
-                center = prims.sphere(p).center;
-                r = std::fabs(prims.sphere(p).radius);
+            if (kind == PrimKind::Sphere) {
+                const SphereData s = prims.sphere_at(p, time);
+                center = s.center;
+                r = std::fabs(s.radius);
             }
             const Vec3f u = perpendicular(from_dir);
             const Vec3f target = center + r * u;
-            rays.push_back(ray_towards(target + radius * from_dir, target));
+            rays.push_back(ray_towards(target + radius * from_dir, target, time));
         }
     }
     return rays;

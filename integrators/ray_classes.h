@@ -9,6 +9,10 @@
 
 namespace accelbench {
 
+/// In a scene with motion (PrimitiveSet::has_motion) every generated ray gets a time in [0, 1]
+/// from its own seeded stream (primary rays stratified over the shutter; ray 0 at time 0,
+/// ray 1 at time 1); in a static scene every time is 0. Spawned rays keep their parent's time.
+
 /// One named set of rays.
 struct RaySet {
     std::string name;

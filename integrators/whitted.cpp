@@ -1,6 +1,7 @@
 #include "integrators/whitted.h"
 
 #include "core/optics.h"
+#include "core/sampling.h"
 #include "integrators/random.h"
 
 #include <tbb/blocked_range.h>
@@ -103,6 +104,23 @@ std::vector<std::vector<uint32_t>> enclosing_spheres(const Scene& scene) {
     return out;
 }
 
+/// Draw a permutation of 0..n-1 (Fisher-Yates) into `perm`.
+void shuffle(std::vector<uint32_t>& perm, uint32_t n, SampleRng& rng) {
+    perm.resize(n);
+    for (uint32_t i = 0; i < n; ++i) perm[i] = i;
+    for (uint32_t i = n; i > 1; --i) {
+        const uint32_t j = std::min(uint32_t(rng.next() * float(i)), i - 1);
+        std::swap(perm[i - 1], perm[j]);
+    }
+}
+
+/// A stratified 2D sample k of n, drawing the n-rooks permutation (for non-square n) when k = 0.
+Vec2f next_stratified(uint32_t k, uint32_t n, std::vector<uint32_t>& perm, SampleRng& rng) {
+    if (k == 0) shuffle(perm, n, rng);
+    const float ju = rng.next(), jv = rng.next();
+    return stratified_2d(k, n, perm, ju, jv);
+}
+
 struct Tracer {
     const Scene& scene;
     const Accelerator& accel;
@@ -112,45 +130,104 @@ struct Tracer {
     TraversalStats* stats;
     RayCounts& counts;
     const std::vector<std::vector<uint32_t>>& enclosing;
+    bool timing;                ///< time every query by class
+    std::vector<uint32_t> perm; ///< scratch for n-rooks permutations
 
-    bool shadowed(size_t light, const Ray& shadow_ray) const {
-        if (enclosing[light].empty()) return scene_occluded(scene, accel, shadow_ray, stats);
-        Ray r = shadow_ray;
-        Hit h;
-        if (!scene_intersect(scene, accel, r, h, stats)) return false;
-        const auto& own = enclosing[light];
-        return std::find(own.begin(), own.end(), h.prim) == own.end();
+    /// Time `query` into class c's seconds when timing.
+    template <class F> auto timed(RayClass c, F&& query) {
+        counts.add(c);
+        if (!timing) return query();
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto result = query();
+        counts.seconds[size_t(c)] +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return result;
     }
 
-    Vec3f trace(Ray ray, int depth) {
+    bool shadowed(size_t light, const Ray& shadow_ray, RayClass c) {
+        return timed(c, [&] {
+            if (enclosing[light].empty()) return scene_occluded(scene, accel, shadow_ray, stats);
+            Ray r = shadow_ray;
+            Hit h;
+            if (!scene_intersect(scene, accel, r, h, stats)) return false;
+            const auto& own = enclosing[light];
+            return std::find(own.begin(), own.end(), h.prim) == own.end();
+        });
+    }
+
+    /// Diffuse + Phong contribution of light direction (unnormalised) `to_light`.
+    Vec3f shade(const ShadingFrame& f, const Material& m, const Vec3f& albedo,
+                const Vec3f& to_light) const {
+        const Vec3f l = glm::normalize(to_light);
+        const float n_dot_l = std::max(0.0f, glm::dot(f.shading_normal, l));
+        Vec3f contrib = m.kd * n_dot_l * albedo;
+        if (m.ks > 0.0f && m.shine > 0.0f) {
+            const Vec3f h = glm::normalize(l - f.dir);
+            contrib +=
+                Vec3f(m.ks * std::pow(std::max(0.0f, glm::dot(f.shading_normal, h)), m.shine));
+        }
+        return contrib;
+    }
+
+    Vec3f direct(const ShadingFrame& f, const Material& m, float time, SampleRng& rng) {
+        Vec3f color(0.0f);
+        const Vec3f albedo = m.color_at(f.sp.position, f.sp.geometric_normal);
+        for (size_t li = 0; li < scene.lights.size(); ++li) {
+            const Light& light = scene.lights[li];
+            const bool area = light.is_area() && fx.soft_shadows;
+            // With shadows forced off, the light still shines, unoccluded, from its centre.
+            const bool test = area || fx.shadows;
+            const uint32_t n = area ? uint32_t(std::max(1, light.samples)) : 1u;
+            const RayClass cls = area ? RayClass::AreaShadow : RayClass::Shadow;
+            Vec3f sum(0.0f);
+            for (uint32_t k = 0; k < n; ++k) {
+                Vec3f target = light.position;
+                if (area) {
+                    const Vec2f uv = next_stratified(k, n, perm, rng);
+                    target = light.sample(uv.x, uv.y);
+                }
+                const Vec3f to_light = target - f.origin_out;
+                if (glm::dot(to_light, f.facing_normal) <= 0.0f) continue; // behind the surface
+                if (test && shadowed(li, make_ray(f.origin_out, to_light, kShadowTmax, time), cls))
+                    continue;
+                sum += shade(f, m, albedo, to_light);
+            }
+            color += sum * light.color / float(n);
+        }
+        return color;
+    }
+
+    /// `n` directions in the cone of `roughness` around `axis`, kept on the side where
+    /// dot(d, side) > 0 by mirroring across the surface, each traced with weight 1/n.
+    Vec3f scatter(const Vec3f& origin, const Vec3f& axis, const Vec3f& side, float roughness, int n,
+                  RayClass cls, float time, int depth, SampleRng& rng) {
+        const float cos_max = std::cos(std::min(roughness, 1.0f) * 0.5f * kPi);
+        Vec3f sum(0.0f);
+        for (int k = 0; k < n; ++k) {
+            const Vec2f uv = next_stratified(uint32_t(k), uint32_t(n), perm, rng);
+            Vec3f d = sample_cone(axis, cos_max, uv.x, uv.y);
+            if (glm::dot(d, side) <= 0.0f) d -= 2.0f * glm::dot(d, side) * side;
+            sum += trace(make_ray(origin, d, kInf, time), depth + 1, cls, rng);
+        }
+        return sum / float(n);
+    }
+
+    Vec3f trace(Ray ray, int depth, RayClass cls, SampleRng& rng) {
         Hit hit;
-        const bool found = scene_intersect(scene, accel, ray, hit, stats);
+        const bool found =
+            timed(cls, [&] { return scene_intersect(scene, accel, ray, hit, stats); });
         if (depth == 0 && found) ++counts.primary_hits;
-        if (!found) return scene.background;
+        if (!found) return scene.background_color(glm::normalize(ray.direction));
         const ShadingFrame f = make_frame(scene, ray, hit, offset);
         const Material& m = scene.materials[f.sp.material];
-        Vec3f color = m.emission;
-        if (fx.shadows) {
-            for (size_t li = 0; li < scene.lights.size(); ++li) {
-                const PointLight& light = scene.lights[li];
-                const Vec3f to_light = light.position - f.origin_out;
-                if (glm::dot(to_light, f.facing_normal) <= 0.0f) continue; // behind the surface
-                ++counts.shadow;
-                if (shadowed(li, make_ray(f.origin_out, to_light, kShadowTmax, ray.time))) continue;
-                const Vec3f l = glm::normalize(to_light);
-                const float n_dot_l = std::max(0.0f, glm::dot(f.shading_normal, l));
-                Vec3f contrib = m.kd * n_dot_l * m.color;
-                if (m.ks > 0.0f && m.shine > 0.0f) {
-                    const Vec3f h = glm::normalize(l - f.dir);
-                    contrib += Vec3f(
-                        m.ks * std::pow(std::max(0.0f, glm::dot(f.shading_normal, h)), m.shine));
-                }
-                color += contrib * light.color;
-            }
-        }
+        Vec3f color = m.emission + direct(f, m, ray.time, rng);
         if (depth + 1 >= max_depth) return color; // primary rays are level 1 of the tree
+        const bool rough = m.roughness > 0.0f;
+        // Interactions of camera-ray hits branch into `samples` rays; deeper ones take one.
+        const int branch = depth == 0 ? std::max(1, m.samples) : 1;
         float reflect_weight = m.ks;
-        if (fx.refraction && m.transmittance > 0.0f) {
+        const bool translucent = rough && fx.translucency;
+        if ((fx.refraction || translucent) && m.transmittance > 0.0f) {
             const float eta_i = f.entering ? 1.0f : m.ior;
             const float eta_t = f.entering ? m.ior : 1.0f;
             const float fresnel =
@@ -158,18 +235,26 @@ struct Tracer {
             Vec3f t_dir;
             if (refract(f.dir, f.facing_normal, eta_i / eta_t, t_dir)) {
                 reflect_weight += m.transmittance * fresnel;
-                ++counts.refraction;
-                color += m.transmittance * (1.0f - fresnel) *
-                         trace(make_ray(f.origin_in, t_dir, kInf, ray.time), depth + 1);
+                const float w = m.transmittance * (1.0f - fresnel);
+                if (translucent)
+                    color += w * scatter(f.origin_in, t_dir, -f.facing_normal, m.roughness, branch,
+                                         RayClass::Translucency, ray.time, depth, rng);
+                else
+                    color += w * trace(make_ray(f.origin_in, t_dir, kInf, ray.time), depth + 1,
+                                       RayClass::Refraction, rng);
             } else {
                 reflect_weight += m.transmittance; // total internal reflection
             }
         }
-        if (fx.reflection && reflect_weight > 0.0f) {
-            ++counts.reflection;
-            color += reflect_weight *
-                     trace(make_ray(f.origin_out, reflect(f.dir, f.shading_normal), kInf, ray.time),
-                           depth + 1);
+        if (reflect_weight > 0.0f) {
+            const Vec3f mirror = reflect(f.dir, f.shading_normal);
+            if (rough && fx.glossy)
+                color +=
+                    reflect_weight * scatter(f.origin_out, mirror, f.facing_normal, m.roughness,
+                                             branch, RayClass::Glossy, ray.time, depth, rng);
+            else if (fx.reflection)
+                color += reflect_weight * trace(make_ray(f.origin_out, mirror, kInf, ray.time),
+                                                depth + 1, RayClass::Reflection, rng);
         }
         return color;
     }
@@ -271,45 +356,92 @@ RenderResult render(const Scene& scene, const Accelerator& accel, const RenderOp
     Camera cam = scene.camera;
     if (options.width > 0) cam.width = options.width;
     if (options.height > 0) cam.height = options.height;
-    const int spp = options.spp > 0 ? options.spp : std::max(1, scene.settings.spp);
+    int spp = options.spp > 0 ? options.spp : std::max(1, scene.settings.spp);
     const int max_depth = options.max_depth >= 0 ? options.max_depth : scene.settings.max_depth;
+    const PixelFilter filter = options.filter.value_or(scene.settings.filter);
     RenderResult result;
-    result.effects = analyse_effects(scene, spp);
+    const EffectSet analysed = analyse_effects(scene, spp);
+    const EffectSet& off = options.disable;
+    EffectSet fx = analysed.without(off);
+    // A forced-off distributed effect falls back to its specular / point form.
+    if (analysed.soft_shadows && !fx.soft_shadows && !off.shadows) fx.shadows = true;
+    if (analysed.glossy && !fx.glossy && !off.reflection) fx.reflection = true;
+    if (analysed.translucency && !fx.translucency && !off.refraction) fx.refraction = true;
+    // Without antialiasing and with nothing stochastic, every sample would be the same.
+    if (!fx.antialiasing && !fx.stochastic()) spp = 1;
+    result.effects = fx;
+    result.spp = spp;
     result.image = Image(cam.width, cam.height);
 
     constexpr int kTile = 16;
     const int tiles_x = (cam.width + kTile - 1) / kTile;
     const int tiles_y = (cam.height + kTile - 1) / kTile;
-    const int strata = int(std::sqrt(double(spp)));
-    const bool stratified = strata * strata == spp && spp > 1;
     std::mutex merge_mutex;
     const auto enclosing = enclosing_spheres(scene);
     Progress progress(options.progress, size_t(tiles_x) * size_t(tiles_y));
+    const uint64_t seed = scene.settings.seed;
+    const uint32_t n = uint32_t(spp);
 
     auto render_tile = [&](int tile) {
         RayCounts counts;
         TraversalStats stats;
-        Tracer tracer{scene,     accel,          result.effects,
+        Tracer tracer{scene,     accel,          fx,
                       max_depth, options.offset, options.collect_stats ? &stats : nullptr,
-                      counts,    enclosing};
+                      counts,    enclosing,      options.collect_stats,
+                      {}};
+        std::vector<uint32_t> perm_pixel, perm_lens, order_lens, order_time;
         const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
         for (int y = y0; y < std::min(y0 + kTile, cam.height); ++y) {
             for (int x = x0; x < std::min(x0 + kTile, cam.width); ++x) {
                 const uint64_t pixel = uint64_t(y) * uint64_t(cam.width) + uint64_t(x);
+                // Every effect samples from its own stream, seeded by pixel (and sample), and
+                // pairs its strata with the pixel's through a random order (Cook 1986), so
+                // images do not depend on threads or on which other effects are active.
+                SampleRng setup(seed, pixel, ~0u, 0);
+                if (fx.antialiasing) shuffle(perm_pixel, n, setup);
+                if (fx.depth_of_field) {
+                    shuffle(perm_lens, n, setup);
+                    shuffle(order_lens, n, setup);
+                }
+                if (fx.motion_blur) shuffle(order_time, n, setup);
                 Vec3f sum(0.0f);
-                for (int s = 0; s < spp; ++s) {
-                    float jx = 0.5f, jy = 0.5f;
-                    if (spp > 1) {
-                        SampleRng rng(scene.settings.seed, pixel, uint32_t(s), 0);
-                        jx = rng.next();
-                        jy = rng.next();
-                        if (stratified) {
-                            jx = (float(s % strata) + jx) / float(strata);
-                            jy = (float(s / strata) + jy) / float(strata);
+                for (uint32_t s = 0; s < n; ++s) {
+                    Vec2f pos(float(x) + 0.5f, float(y) + 0.5f);
+                    if (fx.antialiasing) {
+                        SampleRng rng(seed, pixel, s, 0);
+                        const float ju = rng.next(), jv = rng.next();
+                        const Vec2f u = stratified_2d(s, n, perm_pixel, ju, jv);
+                        switch (filter) {
+                        case PixelFilter::Box:
+                            pos = Vec2f(float(x), float(y)) + u;
+                            break;
+                        case PixelFilter::Tent:
+                            pos += Vec2f(tent_warp(u.x), tent_warp(u.y));
+                            break;
+                        case PixelFilter::Gaussian:
+                            pos += gaussian_warp(u.x, u.y);
+                            break;
                         }
                     }
-                    ++counts.primary;
-                    sum += tracer.trace(cam.generate(float(x) + jx, float(y) + jy), 0);
+                    Ray ray;
+                    RayClass cls = RayClass::Camera;
+                    if (fx.depth_of_field) {
+                        SampleRng rng(seed, pixel, s, 2);
+                        const float ju = rng.next(), jv = rng.next();
+                        const Vec2f l = stratified_2d(order_lens[s], n, perm_lens, ju, jv);
+                        ray = cam.generate_lens(pos.x, pos.y, l.x, l.y);
+                        cls = RayClass::Lens;
+                    } else {
+                        ray = cam.generate(pos.x, pos.y);
+                    }
+                    if (fx.motion_blur) {
+                        SampleRng rng(seed, pixel, s, 3);
+                        const float u =
+                            std::min((float(order_time[s]) + rng.next()) / float(n), 1.0f);
+                        ray.time = cam.shutter_open + u * (cam.shutter_close - cam.shutter_open);
+                    }
+                    SampleRng path(seed, pixel, s, 1);
+                    sum += tracer.trace(ray, 0, cls, path);
                 }
                 result.image.at(x, y) = sum / float(spp);
             }

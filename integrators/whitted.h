@@ -7,41 +7,83 @@
 #include "core/scene.h"
 #include "integrators/effects.h"
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace accelbench {
 
-/// Rays traced per class.
+/// Rays traced per class. The four totals keep their meaning for every scene: primary =
+/// camera + lens, shadow = shadow + area-shadow, reflection = reflection + glossy, refraction =
+/// refraction + translucency.
 struct RayCounts {
     uint64_t primary = 0, shadow = 0, reflection = 0, refraction = 0;
     uint64_t primary_hits = 0;
+    std::array<uint64_t, kRayClassCount> by_class{}; ///< indexed by RayClass
+    std::array<double, kRayClassCount> seconds{};    ///< time in intersection queries, summed
+                                                     ///< over threads (with collect_stats)
+    /// Count one ray of class c (and its total).
+    void add(RayClass c) {
+        ++by_class[size_t(c)];
+        switch (c) {
+        case RayClass::Camera:
+        case RayClass::Lens:
+            ++primary;
+            break;
+        case RayClass::Shadow:
+        case RayClass::AreaShadow:
+            ++shadow;
+            break;
+        case RayClass::Reflection:
+        case RayClass::Glossy:
+            ++reflection;
+            break;
+        case RayClass::Refraction:
+        case RayClass::Translucency:
+            ++refraction;
+            break;
+        }
+    }
+    uint64_t of(RayClass c) const { return by_class[size_t(c)]; }
     RayCounts& operator+=(const RayCounts& o) {
         primary += o.primary;
         shadow += o.shadow;
         reflection += o.reflection;
         refraction += o.refraction;
         primary_hits += o.primary_hits;
+        for (size_t i = 0; i < kRayClassCount; ++i) {
+            by_class[i] += o.by_class[i];
+            seconds[i] += o.seconds[i];
+        }
         return *this;
     }
 };
 
 struct RenderOptions {
-    int width = 0, height = 0; ///< 0: the scene's camera resolution
-    int spp = 0;               ///< 0: the scene's render settings
-    int threads = 0;           ///< 0: all hardware threads
-    int max_depth = -1;        ///< <0: the scene's render settings (default 5)
-    bool progress = true;      ///< progress bar on stderr when it is a terminal and > 1 s
-    bool collect_stats = false;
+    int width = 0, height = 0;  ///< 0: the scene's camera resolution
+    int spp = 0;                ///< 0: the scene's render settings
+    int threads = 0;            ///< 0: all hardware threads
+    int max_depth = -1;         ///< <0: the scene's render settings (default 5)
+    bool progress = true;       ///< progress bar on stderr when it is a terminal and > 1 s
+    bool collect_stats = false; ///< traversal counters and per-class timings
     OffsetPolicy offset;
+    /// Effects forced off even when the scene calls for them: shadows then light every point
+    /// unoccluded (no shadow rays), soft shadows sample each
+    /// area light once at its centre (as a point light), glossy / translucent materials act
+    /// with roughness 0, depth of field uses the pinhole, motion blur keeps time 0,
+    /// antialiasing puts every sample at the pixel centre.
+    EffectSet disable;
+    std::optional<PixelFilter> filter; ///< unset: the scene's render settings (box)
 };
 
 struct RenderResult {
     Image image;
     RayCounts counts;
     TraversalStats stats; ///< filled when collect_stats
-    EffectSet effects;
+    EffectSet effects;    ///< effects as rendered (the analysis minus RenderOptions::disable)
+    int spp = 1;          ///< samples per pixel as rendered
     double seconds = 0.0;
 };
 

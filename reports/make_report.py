@@ -27,6 +27,7 @@ from report_doc import Document  # noqa: E402
 import numpy as np  # noqa: E402
 
 import report_plots as plots  # noqa: E402
+import report_accuracy  # noqa: E402
 
 NOT_RECORDED = "not recorded"
 KINDS = (("trace", "closest hit"), ("occluded", "occlusion"))
@@ -86,6 +87,7 @@ class Report:
         self.images()
         self.heatmaps()
         self.crosscheck()
+        report_accuracy.section(self.doc, self.data, self.plot_path)
         self.extra_sections()
         if self.data.problems:
             d.heading(1, "Input problems")
@@ -191,6 +193,12 @@ class Report:
         d.para("From %s; source %s, %s primitives." %
                (os.path.relpath(f.path, self.data.root), info.get("source", NOT_RECORDED),
                 fmt(info.get("primitives"))))
+        if len(f.hosts()) > 1:
+            d.para("Timed on host %s (shard %s of a result merged from hosts %s). Timings from "
+                   "different hosts are not comparable: ratios are taken only within one host, "
+                   "and this scene's were all measured on %s." %
+                   (fmt(info.get("host")), fmt(info.get("shard")), ", ".join(f.hosts()),
+                    fmt(info.get("host"))))
         accels = f.scene_accels(scene)
         classes = f.ray_classes(scene)
         if not accels:
@@ -221,7 +229,10 @@ class Report:
                     row.append(fmt(v))
                     if embree_ok:
                         e = f.value(kind, scene, "embree", c, "Mrays_per_s")
-                        row.append(fmt(v / e) if v is not None and e else NOT_MEASURED)
+                        if not f.same_host(kind, scene, a, "embree", c):
+                            row.append("other host")  # never a ratio across machines
+                        else:
+                            row.append(fmt(v / e) if v is not None and e else NOT_MEASURED)
             row.append(status_cell(state, msg))
             rows.append(row)
         d.heading(2, "Throughput")
@@ -239,7 +250,8 @@ class Report:
                     v = f.value(kind, scene, a, c, "Mrays_per_s")
                     if embree_ok:
                         e = f.value(kind, scene, "embree", c, "Mrays_per_s")
-                        v = v / e if v is not None and e else None
+                        same = f.same_host(kind, scene, a, "embree", c)
+                        v = v / e if v is not None and e and same else None
                     vals.append(v)
             series[a] = vals
         if groups:

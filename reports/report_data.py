@@ -83,6 +83,8 @@ class Entry:
         self.scene = parts[1] if len(parts) > 1 else ""
         self.accel = parts[2] if len(parts) > 2 else ""
         self.rays = parts[3] if len(parts) > 3 else None
+        # The host that timed it: set by `accelbench merge` on results merged from shards.
+        self.host = raw.get("accelbench_host")
         self.error = None
         if raw.get("error_occurred"):
             self.error = raw.get("error_message") or "error (no message)"
@@ -177,6 +179,25 @@ class BenchFile:
             return None
         e = self.entry(kind, scene, accel, rays)
         return e.counter(key) if e is not None else None
+
+    def hosts(self):
+        """Distinct hosts that timed this file's entries (several only for merged shards)."""
+        merged = (self.meta.get("merged") or {}).get("hosts")
+        if merged:
+            return list(merged)
+        host = self.provenance.get("host") or self.context.get("host_name")
+        return [host] if host else []
+
+    def host(self, kind, scene, accel, rays=None):
+        """The host that timed one entry: its own mark (merged shards), else the file's."""
+        e = self.entry(kind, scene, accel, rays)
+        if e is not None and e.host:
+            return e.host
+        return self.scene_info(scene).get("host") or self.provenance.get("host")
+
+    def same_host(self, kind, scene, a, b, rays=None):
+        """Whether two entries were timed on one host: ratios are only taken within a host."""
+        return self.host(kind, scene, a, rays) == self.host(kind, scene, b, rays)
 
     def scene_info(self, scene):
         for s in self.scenes:

@@ -618,7 +618,7 @@ TEST_CASE("baselines: parameter validation", "[baselines][params]") {
     CHECK(ok.spec == "embree:quality=high,robust=true,threads=2,spheres=native");
     CHECK(Registry::instance().find("embree")->baseline);
     CHECK(Registry::instance().find("embree")->capabilities ==
-          (kCapTriangles | kCapSpheres | kCapCones));
+          (kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur));
 #endif
 #if defined(ACCELBENCH_HAVE_CGAL_AABB)
     bad.insert(bad.end(), {"cgal-aabb:kernel=epeck", "cgal-aabb:kernel=", "cgal-aabb:leaf=2"});

@@ -470,7 +470,8 @@ TEST_CASE("bvh and bounding-volumes reject bad parameters", "[bvh]") {
         CHECK_THROWS_AS(reg.create(spec), UsageError);
     }
     CHECK_NOTHROW(reg.create("bvh:builder=median,bins=4,leaf_size=1,ct=0.5,ci=2"));
-    CHECK(reg.create("bvh").spec == "bvh:builder=sah-binned,bins=16,leaf_size=4,ct=1,ci=1");
+    CHECK(reg.create("bvh").spec ==
+          "bvh:builder=sah-binned,bins=16,leaf_size=4,ct=1,ci=1,box=conservative");
     CHECK(reg.create("bounding-volumes").spec == "bounding-volumes:volume=box");
 }
 
@@ -484,8 +485,11 @@ TEST_CASE("bvh info() describes the tree", "[bvh]") {
             const AccelInfo info = test::build(spec, soup).accel->info();
             CHECK(info.nodes == 2 * info.leaves - 1);
             CHECK(info.extra.at("node_bytes") <= 32.0);
+            // Nodes, the pad after the root, leaf indices and the leaf-order triangle copy.
+            CHECK(info.extra.at("triangle_copy_bytes") == double(soup.size() * 36));
+            CHECK(info.extra.at("padding_bytes") == 32.0);
             CHECK(info.bytes == uint64_t(info.nodes * info.extra.at("node_bytes")) +
-                                    soup.size() * sizeof(uint32_t));
+                                    soup.size() * sizeof(uint32_t) + 32 + soup.size() * 36);
             CHECK(info.refs_per_prim == 1.0);
             CHECK(info.leaves >= (soup.size() + leaf_size - 1) / leaf_size);
             CHECK(info.depth > 0);

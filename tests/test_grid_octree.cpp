@@ -646,6 +646,26 @@ TEST_CASE("octree info", "[octree]") {
     CHECK(shallow.accel->info().refs_per_prim == 1.0);
 }
 
+TEST_CASE("octree: a mesh in one octant with a few straddlers still subdivides", "[octree]") {
+    // Regression (bunny: ~8000 tests per ray): a split whose one child holds everything while
+    // other children hold only straddlers was refused, leaving one leaf with the whole mesh.
+    const uint32_t seed = 77;
+    std::mt19937 rng(seed);
+    PrimitiveSet prims;
+    add_random_triangles(prims, rng, 4000, 0.0f, 1.0f, 0.01f);
+    // Long thin triangles from the mesh to the far corner make the root cube 8x the mesh and
+    // touch every level's mid planes.
+    prims.add_triangle({0.5f, 0.5f, 0.5f}, {8.0f, 8.0f, 8.0f}, {0.5f, 0.51f, 0.5f}, 0);
+    prims.add_triangle({0.2f, 0.7f, 0.3f}, {8.0f, 7.9f, 8.0f}, {0.21f, 0.7f, 0.3f}, 0);
+    const auto acc = test::build("octree", prims);
+    const AccelInfo info = acc.accel->info();
+    INFO("seed " << seed << ", nodes " << info.nodes << ", depth " << info.depth);
+    CHECK(info.extra.at("largest_leaf") <= 64.0);
+    CHECK(info.depth >= 4u);
+    const auto rays = random_rays(rng, test::scaled(500), -0.5f, 1.5f);
+    check_same_as_linear(prims, rays, {"octree", "octree:leaf_size=1"}, seed);
+}
+
 TEST_CASE("parameter errors are UsageErrors with clear messages", "[grid][octree]") {
     PrimitiveSet prims;
     std::mt19937 rng(1);

@@ -195,6 +195,28 @@ TEST_CASE("kdtree and bsp equal linear on random triangle soups", "[kdtree][bsp]
     check_all(all_specs(), prims, rays, "soup");
 }
 
+TEST_CASE("triangle fast path of all four spatial accelerators, every triangle test = linear",
+          "[kdtree][bsp][grid][octree]") {
+    // Triangle-only scenes take the copied-triangle leaf path (accel/api/traversal_leaf.h),
+    // whose kernel is picked from the PrimitiveSet's triangle test at query time.
+    const uint64_t seed = 97;
+    INFO("seed " << seed);
+    Rng rng(seed);
+    PrimitiveSet prims;
+    add_soup(prims, rng, test::scaled(800), -1.0f, 1.0f, 0.2f);
+    const std::vector<Ray> rays = random_rays(rng, test::scaled(1500), -1.6f, 1.6f);
+    std::vector<std::string> specs;
+    for (const char* name : {"kdtree", "bsp", "grid", "octree"}) // as far as built
+        if (Registry::instance().find(name)) specs.push_back(name);
+    REQUIRE(specs.size() >= 2);
+    for (const TriangleTest test_kind :
+         {TriangleTest::MollerTrumbore, TriangleTest::Double, TriangleTest::Watertight}) {
+        prims.set_triangle_test(test_kind);
+        INFO("triangle test " << int(test_kind));
+        check_all(specs, prims, rays, "soup");
+    }
+}
+
 TEST_CASE("kdtree and bsp equal linear on mixed spheres, cones and triangles", "[kdtree][bsp]") {
     const uint64_t seed = 777;
     INFO("seed " << seed);
@@ -519,8 +541,11 @@ TEST_CASE("kdtree and bsp report their structure in info()", "[kdtree][bsp]") {
         CHECK(info.sah_cost > 0.0);
         CHECK(info.sah_cost < 1.5 * 2000); // far better than one leaf
         const uint64_t node_bytes = spec == "kdtree" ? 8 : 24;
+        // Nodes, 4-byte references and, for a triangle-only scene, a 36-byte triangle copy per
+        // reference (the leaf fast path of accel/api/traversal_leaf.h).
         CHECK(info.bytes ==
-              info.nodes * node_bytes + uint64_t(std::llround(info.refs_per_prim * 2000)) * 4);
+              info.nodes * node_bytes +
+                  uint64_t(std::llround(info.refs_per_prim * 2000)) * (4 + sizeof(TriangleData)));
         if (spec == "kdtree") CHECK(info.extra.count("empty_leaves") == 1);
     }
     // max_depth caps the depth.

@@ -620,10 +620,10 @@ TEST_CASE("Shipped JSON scenes load and their cameras see the object", "[loaders
         double min_hit_fraction;     ///< of a 9x9 grid of primary rays
     };
     const Expect cases[] = {
-        {"cornell-box.json", 36, "", 0.9},
-        {"bunny.json", 69453, "clay", 0.3},
-        {"teapot.json", 6322, "porcelain", 0.3},
-        {"conference.json", 277552, "", 0.9},
+        {"cornell-box.json", 36, "", 0.9},       {"bunny.json", 69453, "clay", 0.3},
+        {"teapot.json", 6322, "porcelain", 0.3}, {"conference.json", 277552, "", 0.9},
+        {"business-card-dof.json", 49, "", 0.3}, {"cornell-box-area.json", 36, "", 0.9},
+        {"motion-blur.json", 6, "", 0.3},
     };
     for (const Expect& c : cases) {
         INFO(c.file);

@@ -422,6 +422,57 @@ class Checks:
         legend_plots = glob.glob(os.path.join(out, "plots", "scaling-soup-build*.png"))
         assert legend_plots, "no build scaling plot"
 
+    def test_accuracy_section_equal_json(self):
+        # A small accuracy JSON in the format of `accelbench accuracy --json` (docs/accuracy.md).
+        def count(rays, n):
+            return {"rays": rays, "count": n, "rate": n / rays}
+        summary = [
+            {"accel": "bvh", "knob": "triangle", "value": "watertight", "default": True,
+             "leaks": count(800, 0), "wrong_answers": count(400, 0),
+             "self_intersections": count(900, 0), "thin_gap_skips": None,
+             "t_error": {"compared": 300, "different_prim": 0, "max_rel": 3e-7,
+                         "mean_rel": 2e-8}, "throughput_ratio": 1.0},
+            {"accel": "bvh", "knob": "triangle", "value": "moller-trumbore", "default": False,
+             "leaks": count(800, 7), "wrong_answers": count(400, 3),
+             "self_intersections": count(900, 2), "thin_gap_skips": None,
+             "t_error": {"compared": 300, "different_prim": 1, "max_rel": 2.5e-6,
+                         "mean_rel": 1e-7}, "throughput_ratio": 1.25},
+            {"accel": "bvh", "knob": "offset", "value": "epsilon 0.01", "default": False,
+             "leaks": None, "wrong_answers": None, "self_intersections": count(900, 0),
+             "thin_gap_skips": count(200, 200), "t_error": None, "throughput_ratio": 0.8},
+        ]
+        base = os.path.join(self.work, "accuracy")
+        os.makedirs(os.path.join(base, "results"))
+        with open(os.path.join(base, "results", "accuracy.json"), "w") as f:
+            json.dump({"count": 100, "seed": 1, "rows": [], "summary": summary,
+                       "notes": ["a note"]}, f)
+        run_report(base)
+        md = open(os.path.join(base, "report.md")).read()
+        assert "Accuracy versus time" in md
+        cols, rows = parse_tables(md)["accuracy"]
+        assert len(rows) == len(summary)
+        by = row_map(cols, rows, "Knob", "Value")
+        for s in summary:
+            row = by[(s["knob"], s["value"])]
+            assert row["Default"] == ("yes" if s["default"] else "no")
+            for key, col in (("leaks", "Leak rate"), ("wrong_answers", "Wrong-answer rate (edges)"),
+                             ("self_intersections", "Self-intersection rate"),
+                             ("thin_gap_skips", "Thin-gap skip rate")):
+                if s[key] is None:
+                    assert row[col] == "not measured", (key, row[col])
+                else:
+                    same_number(row[col], s[key]["rate"], key)
+            if s["t_error"]:
+                same_number(row["Max rel. t error"], s["t_error"]["max_rel"], "max t")
+            same_number(row["Throughput ratio"], s["throughput_ratio"], "throughput")
+            same_number(row["Time ratio"], 1.0 / s["throughput_ratio"], "time")
+        assert "plots/accuracy-error-vs-time.png" in md
+        assert os.path.exists(os.path.join(base, "plots", "accuracy-error-vs-time.png"))
+        # Absent JSON: the section says so.
+        empty_md = open(os.path.join(self.out, "report.md")).read()
+        if not os.path.exists(os.path.join(self.data, "results", "accuracy.json")):
+            assert "not measured: no results/accuracy.json" in empty_md
+
     def test_missing_data_is_said(self):
         empty = os.path.join(self.work, "empty")
         os.makedirs(empty)

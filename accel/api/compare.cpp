@@ -85,14 +85,14 @@ double distance_to_segment(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
 // |cos| of the angle between the ray and the surface normal of primitive i at p.
 double abs_cosine(const PrimitiveSet& prims, uint32_t i, const Ray& ray, const Vec3d& p) {
     Vec3d n(0.0);
-    switch (prims.kind(i)) {
+    switch (static_kind(prims.kind(i))) { // moving primitives: where they are at ray.time
     case PrimKind::Triangle: {
-        const TriangleData& t = prims.triangle(i);
+        const TriangleData t = prims.triangle_at(i, ray.time);
         n = glm::cross(Vec3d(t.v1) - Vec3d(t.v0), Vec3d(t.v2) - Vec3d(t.v0));
         break;
     }
     case PrimKind::Sphere:
-        n = p - Vec3d(prims.sphere(i).center);
+        n = p - Vec3d(prims.sphere_at(i, ray.time).center);
         break;
     case PrimKind::Cone: {
         Hit h;
@@ -103,6 +103,8 @@ double abs_cosine(const PrimitiveSet& prims, uint32_t i, const Ray& ray, const V
         n = Vec3d(prims.surface(at, h).geometric_normal);
         break;
     }
+    default:
+        break; // moving kinds are mapped to static ones above
     }
     const double nl = glm::length(n), dl = glm::length(Vec3d(ray.direction));
     if (!(nl > 0.0) || !(dl > 0.0)) return 0.0;
@@ -140,14 +142,15 @@ double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t) {
     return kUlps * ulp(magnitude) + kDiagonalFraction * diagonal(prims);
 }
 
-double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p) {
-    switch (prims.kind(i)) {
+double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p,
+                             float time) {
+    switch (static_kind(prims.kind(i))) {
     case PrimKind::Triangle: {
-        const TriangleData& t = prims.triangle(i);
+        const TriangleData t = prims.triangle_at(i, time);
         return glm::length(p - closest_on_triangle(p, Vec3d(t.v0), Vec3d(t.v1), Vec3d(t.v2)));
     }
     case PrimKind::Sphere: {
-        const SphereData& s = prims.sphere(i);
+        const SphereData s = prims.sphere_at(i, time);
         return std::fabs(glm::length(p - Vec3d(s.center)) - std::fabs(double(s.radius)));
     }
     case PrimKind::Cone: {
@@ -167,14 +170,17 @@ double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d&
         const double rc = c.base_radius + slope * hc;
         return std::hypot(h - hc, radial - rc);
     }
+    default:
+        break;
     }
     return kInf;
 }
 
-double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p) {
-    switch (prims.kind(i)) {
+double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p,
+                            float time) {
+    switch (static_kind(prims.kind(i))) {
     case PrimKind::Triangle: {
-        const TriangleData& t = prims.triangle(i);
+        const TriangleData t = prims.triangle_at(i, time);
         const Vec3d a(t.v0), b(t.v1), c(t.v2);
         return std::min({distance_to_segment(p, a, b), distance_to_segment(p, b, c),
                          distance_to_segment(p, c, a)});
@@ -190,6 +196,8 @@ double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& 
         const double h = glm::dot(p - base, w / height);
         return std::min(std::fabs(h), std::fabs(height - h));
     }
+    default:
+        break;
     }
     return kInf;
 }
@@ -233,14 +241,14 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
             if (out.classification == "uv-mismatch" && !exact) out.classification = "t-tolerance";
         } else {
             const Vec3d p_ref = point_at(ray, ref.t), p_other = point_at(ray, other.t);
-            if (dt <= tol_t && distance_to_primitive(prims, other.prim, p_ref) <= tol &&
-                distance_to_primitive(prims, ref.prim, p_other) <= tol)
+            if (dt <= tol_t && distance_to_primitive(prims, other.prim, p_ref, ray.time) <= tol &&
+                distance_to_primitive(prims, ref.prim, p_other, ray.time) <= tol)
                 out.classification = "tie";
             else if (near_origin(ref.t) || near_origin(other.t))
                 out.classification = "near-origin";
-            else if (other.t > ref.t && distance_to_boundary(prims, ref.prim, p_ref) <= tol)
+            else if (other.t > ref.t && distance_to_boundary(prims, ref.prim, p_ref, ray.time) <= tol)
                 out.classification = "edge-miss"; // leaked through an edge, hit what is behind
-            else if (other.t < ref.t && distance_to_boundary(prims, other.prim, p_other) <= tol)
+            else if (other.t < ref.t && distance_to_boundary(prims, other.prim, p_other, ray.time) <= tol)
                 out.classification = "edge-hit";
             else if (abs_cosine(prims, ref.prim, ray, p_ref) < kGrazingCosine ||
                      abs_cosine(prims, other.prim, ray, p_other) < kGrazingCosine)
@@ -256,7 +264,7 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
         const Vec3d p = point_at(ray, h.t);
         const double tol = distance_tolerance(prims, ray, h.t);
         const char* edge = ref.valid() ? "edge-miss" : "edge-hit";
-        if (distance_to_boundary(prims, h.prim, p) <= tol)
+        if (distance_to_boundary(prims, h.prim, p, ray.time) <= tol)
             out.classification = edge; // our watertight kernel, too, rounds at edges
         else if (ref.valid() && g_referee && prims.kind(ref.prim) == PrimKind::Triangle &&
                  !g_referee(ray, prims.triangle(ref.prim))) {

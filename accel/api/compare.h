@@ -21,10 +21,14 @@ bool same_bits(const Hit& a, const Hit& b);
 /// Distance tolerance at a hit (in world units): 64 ulp of max(|o|_inf, t*|d|_inf) plus 1e-6 of
 /// the scene diagonal.
 double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t);
-/// Euclidean distance from p to the surface of primitive i (double precision).
-double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p);
+/// Euclidean distance from p to the surface of primitive i (double precision); a moving
+/// primitive is taken where it is at shutter time `time`.
+double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p,
+                             float time = 0.0f);
 /// Distance from p to the boundary of primitive i: triangle edges, cone rims; +inf for spheres.
-double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p);
+/// A moving primitive is taken where it is at shutter time `time`.
+double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p,
+                            float time = 0.0f);
 
 /// Outcome of comparing one ray's hit with the reference's.
 struct HitComparison {

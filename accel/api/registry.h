@@ -102,8 +102,16 @@ struct Registrar {
 /// accelerator's own .cpp; nothing else needs editing.
 ///   ACCELBENCH_REGISTER_ACCELERATOR(BvhAccel, "bvh", "SAH BVH", kCapTriangles,
 ///                                   {{"leaf_size", "4", "max primitives per leaf"}})
+/// Compiled with ACCELBENCH_PLUGIN defined (accelbench_add_plugin does it), the same macro
+/// registers into the plugin's own list instead, which the host reads through the plugin's
+/// exported entry points (accel/api/plugin.h) after checking its ABI version.
+#ifdef ACCELBENCH_PLUGIN
+#define ACCELBENCH_REGISTRAR_TYPE ::accelbench::plugin_detail::LocalRegistrar
+#else
+#define ACCELBENCH_REGISTRAR_TYPE ::accelbench::Registrar
+#endif
 #define ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, baseline, test_only, ...)       \
-    static ::accelbench::Registrar ACCELBENCH_CONCAT(accelbench_registrar_,                        \
+    static ACCELBENCH_REGISTRAR_TYPE ACCELBENCH_CONCAT(accelbench_registrar_,                      \
                                                      __LINE__)(::accelbench::AcceleratorEntry{     \
         name, doc, std::vector<::accelbench::ParamSpec> __VA_ARGS__, caps, baseline, test_only,    \
         [](const ::accelbench::Params& p) -> std::unique_ptr<::accelbench::Accelerator> {          \
@@ -111,3 +119,7 @@ struct Registrar {
         }})
 #define ACCELBENCH_REGISTER_ACCELERATOR(Class, name, doc, caps, ...)                               \
     ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, false, false, __VA_ARGS__)
+
+#ifdef ACCELBENCH_PLUGIN
+#include "accel/api/plugin.h" // the plugin-side registrar and the exported entry points
+#endif

@@ -141,7 +141,7 @@ private:
 ACCELBENCH_REGISTER_ACCELERATOR(BoundingVolumesAccel, "bounding-volumes",
                                 "a bounding volume per primitive tested before it, no hierarchy "
                                 "(Kay & Kajiya 1986)",
-                                kCapTriangles | kCapSpheres | kCapCones,
+                                kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
                                 {{"volume", "box", "box (slab test) | sphere (conservative)"}});
 
 } // namespace accelbench

@@ -3,6 +3,8 @@
 /// three axes, chosen by the SAH over the node's exactly tracked convex polytope. Robustness
 /// scheme (tolerant classification, thickened planes in traversal): see README.md.
 #include "accel/api/registry.h"
+#include "accel/api/traversal_leaf.h"
+#include "accel/api/traversal_stack.h"
 #include "core/errors.h"
 
 #include <algorithm>
@@ -29,32 +31,6 @@ struct BspNode {
     uint32_t payload() const { return bits >> 1; }
 };
 static_assert(sizeof(BspNode) == 24);
-
-/// Restrict [lo, hi] to the t where s_o + t*s_d <= pad (inv = 1/s_d, may be +-inf); a NaN
-/// bound does not restrict. Same scheme as the kd-tree.
-inline void clip_below(float s_o, float inv, float pad, float& lo, float& hi) {
-    const float t = (pad - s_o) * inv;
-    if (std::signbit(inv))
-        lo = t > lo ? t : lo;
-    else
-        hi = t < hi ? t : hi;
-}
-/// As clip_below for s >= -pad.
-inline void clip_above(float s_o, float inv, float pad, float& lo, float& hi) {
-    const float t = (-pad - s_o) * inv;
-    if (std::signbit(inv))
-        hi = t < hi ? t : hi;
-    else
-        lo = t > lo ? t : lo;
-}
-
-/// Traversal slack in space: 2^-16 of the largest coordinate magnitude of origin or scene. It
-/// exceeds the build tolerance (2^-21 of the scene's) plus float rounding of plane distances.
-inline float ray_pad(const PreparedRay& r, float scene_abs) {
-    const Vec3f& o = r.ray.origin;
-    const float ro = std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z), scene_abs});
-    return std::max(ro * 0x1p-16f, 0x1p-126f);
-}
 
 using Polygon = std::vector<Vec3d>;
 
@@ -209,6 +185,7 @@ public:
         m_prims = &prims;
         m_nodes.clear();
         m_indices.clear();
+        m_leaf.clear();
         m_depth = 0;
         m_leaves = m_axis_splits = m_free_splits = 0;
         m_sah = 0.0;
@@ -251,6 +228,11 @@ public:
         m_root_area = polytope_area(root);
         m_scale = std::max(1e-300, double(m_scene_abs));
         build_node(root, m_root_area, ids, 0);
+        // Triangle copies for the leaf fast path, unless they would break the memory cap.
+        const bool copies =
+            double(bytes() + LeafRefs::copy_bytes(prims, m_indices.size())) <= m_max_bytes;
+        m_leaf.assign(prims, std::move(m_indices), copies);
+        m_indices.clear();
         std::vector<Vec3d>().swap(m_points);
         std::vector<uint32_t>().swap(m_point_first);
         m_build_seconds =
@@ -260,8 +242,9 @@ public:
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
         PreparedRay r(ray);
         if (!r.valid || !m_prims || m_prims->empty()) return false;
-        const bool found =
-            stats ? traverse<true, false>(r, &hit, stats) : traverse<false, false>(r, &hit, stats);
+        const bool found = dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
+            return traverse<kS, false, kM>(r, &hit, stats);
+        });
         if (found) ray.tmax = hit.t;
         return found;
     }
@@ -269,8 +252,9 @@ public:
     bool occluded(const Ray& ray, TraversalStats* stats) const override {
         PreparedRay r(ray);
         if (!r.valid || !m_prims || m_prims->empty()) return false;
-        return stats ? traverse<true, true>(r, nullptr, stats)
-                     : traverse<false, true>(r, nullptr, stats);
+        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
+            return traverse<kS, true, kM>(r, nullptr, stats);
+        });
     }
 
     Bounds3f bounds() const override { return m_bounds; }
@@ -281,7 +265,7 @@ public:
         info.leaves = m_leaves;
         info.depth = uint32_t(m_depth);
         info.refs_per_prim =
-            m_prims && !m_prims->empty() ? double(m_indices.size()) / double(m_prims->size()) : 0.0;
+            m_prims && !m_prims->empty() ? double(m_leaf.size()) / double(m_prims->size()) : 0.0;
         info.sah_cost = m_sah;
         info.bytes = bytes();
         info.build_seconds = m_build_seconds;
@@ -298,7 +282,8 @@ private:
     };
 
     uint64_t bytes() const {
-        return m_nodes.size() * sizeof(BspNode) + m_indices.size() * sizeof(uint32_t);
+        return m_nodes.size() * sizeof(BspNode) + m_indices.size() * sizeof(uint32_t) +
+               m_leaf.bytes();
     }
 
     void check_memory() const {
@@ -511,89 +496,51 @@ private:
         build_node(above_cell, a, ids_a, depth + 1);
     }
 
-    /// Front-to-back stack traversal with the ray-plane distance per node, over planes
-    /// thickened by the ray's pad; a node is skipped only when its entry t exceeds tmax.
-    template <bool kStats, bool kAny>
+    /// The node layout as traverse_split_tree sees it: the ray-plane distance per node.
+    struct TreeView {
+        const BspNode* nodes;
+        bool is_leaf(uint32_t idx) const { return nodes[idx].leaf(); }
+        uint32_t above(uint32_t idx) const { return nodes[idx].payload(); }
+        void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
+            const BspNode& n = nodes[idx];
+            const Vec3f& o = r.ray.origin;
+            const Vec3f& d = r.ray.direction;
+            s_o = n.normal[0] * o.x + n.normal[1] * o.y + n.normal[2] * o.z - n.offset;
+            inv = 1.0f / (n.normal[0] * d.x + n.normal[1] * d.y + n.normal[2] * d.z);
+        }
+    };
+
+    /// Front-to-back stack traversal over planes thickened by the ray's pad
+    /// (accel/api/traversal_stack.h); a node is skipped only when its entry t exceeds tmax.
+    template <bool kStats, bool kAny, LeafMode kMode>
     bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
         const StatsCounter<kStats> count{stats};
-        const float pad = ray_pad(r, m_scene_abs);
+        const float pad = split_tree_pad(r, m_scene_abs);
         const Vec3f& o = r.ray.origin;
-        const Vec3f& dir = r.ray.direction;
         float tn = r.ray.tmin, tf = r.ray.tmax;
         for (int a = 0; a < 3; ++a) {
             clip_above(o[a] - m_bounds.lo[a], r.inv_dir[a], pad, tn, tf);
             clip_below(o[a] - m_bounds.hi[a], r.inv_dir[a], pad, tn, tf);
         }
         if (!(tn <= tf)) return false;
-
-        struct Entry {
-            uint32_t node;
-            float tn, tf;
-        };
-        Entry stack[kStackSize];
-        int top = 0;
-        stack[top++] = {0, tn, tf};
         bool found = false;
-        while (top > 0) {
-            Entry e = stack[--top];
-            if (e.tn > r.ray.tmax) continue;
-            uint32_t idx = e.node;
-            bool alive = true;
-            while (!m_nodes[idx].leaf()) {
-                count.step();
-                const BspNode& node = m_nodes[idx];
-                const float s_o = node.normal[0] * o.x + node.normal[1] * o.y +
-                                  node.normal[2] * o.z - node.offset;
-                const float s_d =
-                    node.normal[0] * dir.x + node.normal[1] * dir.y + node.normal[2] * dir.z;
-                const float inv = 1.0f / s_d;
-                float b_lo = e.tn, b_hi = e.tf, a_lo = e.tn, a_hi = e.tf;
-                clip_below(s_o, inv, pad, b_lo, b_hi);
-                clip_above(s_o, inv, pad, a_lo, a_hi);
-                const bool visit_b = b_lo <= b_hi && b_lo <= r.ray.tmax;
-                const bool visit_a = a_lo <= a_hi && a_lo <= r.ray.tmax;
-                const uint32_t below = idx + 1, above = node.payload();
-                if (visit_b && visit_a) {
-                    if (!std::signbit(inv)) {
-                        stack[top++] = {above, a_lo, a_hi};
-                        idx = below;
-                        e.tn = b_lo;
-                        e.tf = b_hi;
+        const bool stopped = traverse_split_tree<kStackSize>(
+            TreeView{m_nodes.data()}, r, pad, tn, tf, count, [&](uint32_t idx) {
+                const BspNode& leaf = m_nodes[idx];
+                const uint32_t n = leaf.payload();
+                if (n == 0) return false;
+                count.leaf();
+                for (size_t k = leaf.first; k < size_t(leaf.first) + n; ++k) {
+                    count.test();
+                    if constexpr (kAny) {
+                        if (m_leaf.occluded<kMode>(k, r)) return true;
                     } else {
-                        stack[top++] = {below, b_lo, b_hi};
-                        idx = above;
-                        e.tn = a_lo;
-                        e.tf = a_hi;
+                        found |= m_leaf.intersect<kMode>(k, r, *hit);
                     }
-                } else if (visit_b) {
-                    idx = below;
-                    e.tn = b_lo;
-                    e.tf = b_hi;
-                } else if (visit_a) {
-                    idx = above;
-                    e.tn = a_lo;
-                    e.tf = a_hi;
-                } else {
-                    alive = false;
-                    break;
                 }
-            }
-            if (!alive) continue;
-            const BspNode& leaf = m_nodes[idx];
-            const uint32_t n = leaf.payload();
-            if (n == 0) continue;
-            count.leaf();
-            const uint32_t* ids = m_indices.data() + leaf.first;
-            for (uint32_t i = 0; i < n; ++i) {
-                count.test();
-                if constexpr (kAny) {
-                    if (m_prims->occluded(ids[i], r)) return true;
-                } else {
-                    found |= m_prims->intersect(ids[i], r, *hit);
-                }
-            }
-        }
-        return found;
+                return false;
+            });
+        return kAny ? stopped : found;
     }
 
     // Parameters.
@@ -604,7 +551,8 @@ private:
     // Build state and result.
     const PrimitiveSet* m_prims = nullptr;
     std::vector<BspNode> m_nodes;
-    std::vector<uint32_t> m_indices;
+    std::vector<uint32_t> m_indices; ///< references during the build, then moved to m_leaf
+    LeafRefs m_leaf;
     std::vector<Vec3d> m_points;
     std::vector<uint32_t> m_point_first;
     Bounds3f m_bounds;
@@ -619,7 +567,7 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     BspAccel, "bsp", "general BSP tree with arbitrary planes, SAH over polytopes (Ize et al. 2008)",
-    kCapTriangles | kCapSpheres | kCapCones,
+    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
     {{"max_depth", "0", "depth cap; 0 = 8 + 1.3 log2 N, at most 60"},
      {"candidates", "32",
       "free candidate planes per node: 4 from each of candidates/4 sampled triangles"},

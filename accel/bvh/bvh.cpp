@@ -17,6 +17,61 @@ bvh::Builder parse_builder(const std::string& name) {
     return bvh::Builder::SahBinned;
 }
 
+/// Per-ray constants of the slab test: for each axis, whether the direction is negative (then
+/// the near plane is the box's hi side), so the test needs no per-box swap.
+struct SlabRay {
+    Vec3f origin, inv_dir;
+    bool negative[3];
+    explicit SlabRay(const PreparedRay& r) : origin(r.ray.origin), inv_dir(r.inv_dir) {
+        for (int a = 0; a < 3; ++a) negative[a] = r.inv_dir[a] < 0.0f;
+    }
+};
+
+/// Slab test over the closed interval [tnear, tfar]. With kConservative it computes exactly
+/// what intersect_box<true> (core/intersect.h) computes: the same products, the far distance
+/// enlarged by 1 + 2 gamma(3), NaN slab distances ignored by the same comparisons; the three
+/// axes are folded without early exits (tnear only grows and tfar only shrinks, so the
+/// outcome is the same). Without it, plain slabs (intersect_box<false>).
+template <bool kConservative>
+[[gnu::always_inline]] inline bool slab_test(const SlabRay& s, const Bounds3f& b, float tnear,
+                                             float tfar, float& t_entry) {
+    for (int a = 0; a < 3; ++a) {
+        const float t0 = ((s.negative[a] ? b.hi[a] : b.lo[a]) - s.origin[a]) * s.inv_dir[a];
+        float t1 = ((s.negative[a] ? b.lo[a] : b.hi[a]) - s.origin[a]) * s.inv_dir[a];
+        if constexpr (kConservative) t1 *= 1.0f + 2.0f * gamma_bound(3);
+        tnear = t0 > tnear ? t0 : tnear; // NaN t0 keeps tnear
+        tfar = t1 < tfar ? t1 : tfar;    // NaN t1 keeps tfar
+    }
+    t_entry = tnear;
+    return tnear <= tfar;
+}
+
+/// Candidate tests through PrimitiveSet::intersect/occluded: any primitive kind.
+struct GenericPrims {
+    const PrimitiveSet* prims;
+    const uint32_t* indices;
+    bool intersect(uint32_t slot, PreparedRay& r, Hit& hit) const {
+        return prims->intersect(indices[slot], r, hit);
+    }
+    bool occluded(uint32_t slot, const PreparedRay& r) const {
+        return prims->occluded(indices[slot], r);
+    }
+};
+
+/// Candidate tests for a set of static triangles only, triangle test fixed at compile time,
+/// vertices copied in leaf order: PrimitiveSet::intersect_triangle/occluded_triangle, which are
+/// bit-identical to intersect/occluded.
+template <TriangleTest kTest> struct TrianglePrims {
+    const TriangleData* triangles; ///< triangles[slot] == prims.triangle(indices[slot])
+    const uint32_t* indices;
+    bool intersect(uint32_t slot, PreparedRay& r, Hit& hit) const {
+        return PrimitiveSet::intersect_triangle<kTest>(indices[slot], triangles[slot], r, hit);
+    }
+    bool occluded(uint32_t slot, const PreparedRay& r) const {
+        return PrimitiveSet::occluded_triangle<kTest>(triangles[slot], r);
+    }
+};
+
 class BvhAccel final : public Accelerator {
 public:
     explicit BvhAccel(const Params& p) {
@@ -26,6 +81,8 @@ public:
         m_options.leaf_size = uint32_t(p.integer("leaf_size", 1, 1 << 20));
         m_options.traversal_cost = float(p.real("ct", 0.0, 1e6));
         m_options.intersection_cost = float(p.real("ci", 1e-6, 1e6));
+        m_box_name = p.choice("box", {"conservative", "plain"});
+        m_conservative = m_box_name == "conservative";
     }
 
     void build(const PrimitiveSet& prims) override {
@@ -33,6 +90,15 @@ public:
         m_prims = &prims;
         m_tree = bvh::build_tree(prims, m_options);
         m_scene_scale = max_abs_coordinate(bounds());
+        // A set of static triangles only gets the specialised leaf test over vertices copied
+        // in leaf order (sequential reads, no kind/test dispatch per candidate).
+        m_triangles.clear();
+        m_triangle_only = !prims.empty() && prims.count(PrimKind::Triangle) == prims.size();
+        if (m_triangle_only) {
+            m_triangles.resize(m_tree.indices.size());
+            for (size_t k = 0; k < m_tree.indices.size(); ++k)
+                m_triangles[k] = prims.triangle(m_tree.indices[k]);
+        }
         m_build_seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
@@ -40,8 +106,7 @@ public:
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
         PreparedRay r(ray);
         if (!r.valid || m_tree.nodes.empty()) return false;
-        const bool found =
-            stats ? traverse<true, false>(r, &hit, stats) : traverse<false, false>(r, &hit, stats);
+        const bool found = dispatch<false>(r, &hit, stats);
         if (found) ray.tmax = hit.t;
         return found;
     }
@@ -49,8 +114,7 @@ public:
     bool occluded(const Ray& ray, TraversalStats* stats) const override {
         PreparedRay r(ray);
         if (!r.valid || m_tree.nodes.empty()) return false;
-        return stats ? traverse<true, true>(r, nullptr, stats)
-                     : traverse<false, true>(r, nullptr, stats);
+        return dispatch<true>(r, nullptr, stats);
     }
 
     Bounds3f bounds() const override {
@@ -59,33 +123,72 @@ public:
 
     AccelInfo info() const override {
         AccelInfo info;
-        info.nodes = m_tree.nodes.size();
+        info.nodes = m_tree.nodes.size() - m_tree.padding;
         info.leaves = m_tree.leaves;
         info.depth = m_tree.depth;
-        info.bytes = info.nodes * sizeof(bvh::Node) + m_tree.indices.size() * sizeof(uint32_t);
+        info.bytes = info.nodes * sizeof(bvh::Node) + m_tree.indices.size() * sizeof(uint32_t) +
+                     m_triangles.size() * sizeof(TriangleData);
         info.refs_per_prim = m_tree.indices.empty() ? 0.0 : 1.0;
         info.sah_cost =
             bvh::sah_cost(m_tree, m_options.traversal_cost, m_options.intersection_cost);
         info.build_seconds = m_build_seconds;
         info.extra["node_bytes"] = double(sizeof(bvh::Node));
         info.extra["inner_nodes"] = double(info.nodes - info.leaves);
-        info.details = "builder=" + m_builder_name;
+        info.bytes += m_tree.padding * sizeof(bvh::Node);
+        info.extra["padding_bytes"] = double(m_tree.padding * sizeof(bvh::Node));
+        info.extra["triangle_copy_bytes"] = double(m_triangles.size() * sizeof(TriangleData));
+        info.details = "builder=" + m_builder_name + " box=" + m_box_name;
         return info;
     }
 
 private:
-    /// Front-to-back traversal: both children are tested at their parent, the nearer (by entry
-    /// distance) is visited first and the other pushed with its entry distance, which is
-    /// re-checked against the current tmax on pop. With kAnyHit it returns at the first hit.
+    /// Pick the instantiation: statistics or not, box test, candidate test. The triangle test
+    /// is read from the set on every query (it is an accuracy knob that may change after build).
+    template <bool kAnyHit> bool dispatch(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
+        if (stats) return with_box<true, kAnyHit>(r, hit, stats);
+        return with_box<false, kAnyHit>(r, hit, stats);
+    }
     template <bool kStats, bool kAnyHit>
-    bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
+    bool with_box(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
+        if (m_conservative) return with_prims<kStats, kAnyHit, true>(r, hit, stats);
+        return with_prims<kStats, kAnyHit, false>(r, hit, stats);
+    }
+    template <bool kStats, bool kAnyHit, bool kConservative>
+    bool with_prims(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
+        const uint32_t* indices = m_tree.indices.data();
+        if (m_triangle_only) {
+            const TriangleData* tris = m_triangles.data();
+            switch (m_prims->triangle_test()) {
+            case TriangleTest::Watertight:
+                return traverse<kStats, kAnyHit, kConservative>(
+                    TrianglePrims<TriangleTest::Watertight>{tris, indices}, r, hit, stats);
+            case TriangleTest::MollerTrumbore:
+                return traverse<kStats, kAnyHit, kConservative>(
+                    TrianglePrims<TriangleTest::MollerTrumbore>{tris, indices}, r, hit, stats);
+            case TriangleTest::Double:
+                return traverse<kStats, kAnyHit, kConservative>(
+                    TrianglePrims<TriangleTest::Double>{tris, indices}, r, hit, stats);
+            }
+        }
+        return traverse<kStats, kAnyHit, kConservative>(GenericPrims{m_prims, indices}, r, hit,
+                                                        stats);
+    }
+
+    /// Closest hit (kAnyHit false): both children are slab-tested at their parent, the nearer
+    /// by entry distance is visited first and the other pushed with its entry distance, which
+    /// is re-checked against the current (widened) tmax on pop. Any hit (kAnyHit true): the
+    /// interval never shrinks, so the children are ordered by the direction's sign on the
+    /// split axis, pushed without a distance, and the first hit returns.
+    template <bool kStats, bool kAnyHit, bool kConservative, class Prims>
+    bool traverse(const Prims& prims, PreparedRay& r, Hit* hit, TraversalStats* stats) const {
         const StatsCounter<kStats> count{stats};
         const bvh::Node* nodes = m_tree.nodes.data();
-        const uint32_t* indices = m_tree.indices.data();
+        const SlabRay slab(r);
         const PruneWindow window(r, m_scene_scale);
         const float tnear = window.lower(r.ray.tmin);
         float tfar = window.upper(r.ray.tmax);
-        if (!intersect_box<true>(r, nodes[0].bounds, tnear, tfar)) return false;
+        float t_root = 0.0f;
+        if (!slab_test<kConservative>(slab, nodes[0].bounds, tnear, tfar, t_root)) return false;
 
         struct Entry {
             uint32_t node;
@@ -103,8 +206,8 @@ private:
                 for (uint32_t k = node.index; k < end; ++k) {
                     count.test();
                     if constexpr (kAnyHit) {
-                        if (m_prims->occluded(indices[k], r)) return true;
-                    } else if (m_prims->intersect(indices[k], r, *hit)) {
+                        if (prims.occluded(k, r)) return true;
+                    } else if (prims.intersect(k, r, *hit)) {
                         found = true;
                         tfar = window.upper(r.ray.tmax);
                     }
@@ -114,11 +217,15 @@ private:
                 const uint32_t left = node.index;
                 float t_left = 0.0f, t_right = 0.0f;
                 const bool hit_left =
-                    intersect_box<true>(r, nodes[left].bounds, tnear, tfar, &t_left);
+                    slab_test<kConservative>(slab, nodes[left].bounds, tnear, tfar, t_left);
                 const bool hit_right =
-                    intersect_box<true>(r, nodes[left + 1].bounds, tnear, tfar, &t_right);
+                    slab_test<kConservative>(slab, nodes[left + 1].bounds, tnear, tfar, t_right);
                 if (hit_left && hit_right) {
-                    const bool right_first = t_right < t_left;
+                    bool right_first;
+                    if constexpr (kAnyHit)
+                        right_first = slab.negative[node.axis()];
+                    else
+                        right_first = t_right < t_left;
                     stack[top++] = right_first ? Entry{left, t_left} : Entry{left + 1, t_right};
                     current = right_first ? left + 1 : left;
                     continue;
@@ -132,7 +239,7 @@ private:
             for (;;) {
                 if (top == 0) return found;
                 const Entry e = stack[--top];
-                if (e.t <= tfar) {
+                if (kAnyHit || e.t <= tfar) {
                     current = e.node;
                     break;
                 }
@@ -142,9 +249,13 @@ private:
 
     bvh::BuildOptions m_options;
     std::string m_builder_name;
+    std::string m_box_name;
+    bool m_conservative = true;
     const PrimitiveSet* m_prims = nullptr;
     bvh::Tree m_tree;
-    float m_scene_scale = 0.0f; ///< largest absolute coordinate of the root box
+    bool m_triangle_only = false;
+    std::vector<TriangleData> m_triangles; ///< leaf-order copy (triangle-only sets)
+    float m_scene_scale = 0.0f;            ///< largest absolute coordinate of the root box
     double m_build_seconds = 0.0;
 };
 
@@ -152,12 +263,15 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     BvhAccel, "bvh", "binary SAH bounding volume hierarchy (Wald 2007; MacDonald & Booth 1990)",
-    kCapTriangles | kCapSpheres | kCapCones,
+    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
     {{"builder", "sah-binned",
       "sah-binned (Wald 2007) | sah-sweep (full sweep, MacDonald & Booth 1990) | median"},
      {"bins", "16", "centroid bins per axis for sah-binned, in [2, 1024]"},
      {"leaf_size", "4", "maximum primitives per leaf (SAH may make leaves smaller), >= 1"},
      {"ct", "1", "SAH traversal cost C_T, >= 0"},
-     {"ci", "1", "SAH intersection cost C_I, > 0"}});
+     {"ci", "1", "SAH intersection cost C_I, > 0"},
+     {"box", "conservative",
+      "conservative (Ize 2013, never misses a touched box) | plain (plain slabs, may miss a "
+      "touched box: not guaranteed bit-identical)"}});
 
 } // namespace accelbench

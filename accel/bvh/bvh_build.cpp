@@ -15,17 +15,23 @@ double area(const Bounds3f& b) {
     return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
 }
 
-/// A range of the reference array waiting to become the subtree of `node`.
+/// A range of the reference array waiting to become the subtree of `node`. The binned builder
+/// hands its children their bounds and centroid bounds (from the bins and the partition pass);
+/// otherwise `known` is false and they are computed from the range.
 struct Task {
     uint32_t node, begin, end, depth;
+    bool known = false;
+    Bounds3f box, centroid_box;
 };
 
 /// Outcome of split selection: a leaf, or a split of [begin, end) at `mid` (both sides
-/// non-empty) after the range has been reordered.
+/// non-empty) after the range has been reordered; with `known`, the two sides' bounds.
 struct Split {
     bool leaf = true;
     uint32_t mid = 0;
     int axis = 0;
+    bool known = false;
+    Bounds3f box[2], centroid_box[2];
 };
 
 /// One primitive reference: its box and index, moved (not pointed to) by the partitions so
@@ -56,17 +62,21 @@ public:
         Tree tree;
         const uint32_t n = uint32_t(m_refs.size());
         if (n == 0) return tree;
-        tree.nodes.reserve(2 * size_t(n) - 1);
+        tree.nodes.reserve(2 * size_t(n));
         tree.nodes.emplace_back();
-        std::vector<Task> tasks{{0, 0, n, 0}};
+        std::vector<Task> tasks{{0, 0, n, 0, false, {}, {}}};
+        tasks.reserve(2 * (kMaxSplitDepth + 40));
         while (!tasks.empty()) {
             const Task task = tasks.back();
             tasks.pop_back();
-            Bounds3f box, centroid_box;
-            for (uint32_t k = task.begin; k < task.end; ++k) {
-                box.lo = glm::min(box.lo, m_refs[k].lo);
-                box.hi = glm::max(box.hi, m_refs[k].hi);
-                centroid_box.extend(m_refs[k].centroid());
+            Bounds3f box = task.box, centroid_box = task.centroid_box;
+            if (!task.known) {
+                box = centroid_box = Bounds3f{};
+                for (uint32_t k = task.begin; k < task.end; ++k) {
+                    box.lo = glm::min(box.lo, m_refs[k].lo);
+                    box.hi = glm::max(box.hi, m_refs[k].hi);
+                    centroid_box.extend(m_refs[k].centroid());
+                }
             }
             tree.nodes[task.node].bounds = box;
             const Split split = choose(task, box, centroid_box);
@@ -77,14 +87,21 @@ public:
                 tree.depth = std::max(tree.depth, task.depth);
                 continue;
             }
+            // Keep sibling pairs at even indices (one pad after the root).
+            if (tree.nodes.size() % 2 != 0) {
+                tree.nodes.emplace_back();
+                ++tree.padding;
+            }
             const uint32_t child = uint32_t(tree.nodes.size());
             tree.nodes.emplace_back();
             tree.nodes.emplace_back();
             tree.nodes[task.node].index = child;
             tree.nodes[task.node].count_axis = uint32_t(split.axis);
             // Right pushed first so the left subtree is built (and laid out) first.
-            tasks.push_back({child + 1, split.mid, task.end, task.depth + 1});
-            tasks.push_back({child, task.begin, split.mid, task.depth + 1});
+            tasks.push_back({child + 1, split.mid, task.end, task.depth + 1, split.known,
+                             split.box[1], split.centroid_box[1]});
+            tasks.push_back({child, task.begin, split.mid, task.depth + 1, split.known,
+                             split.box[0], split.centroid_box[0]});
         }
         ACCELBENCH_CHECK_OP(tree.depth, <, kStackSize);
         tree.indices.resize(n);
@@ -116,9 +133,18 @@ private:
         return {};
     }
 
+    /// A split at `mid` on `axis`, the children's bounds left to be computed from their ranges.
+    static Split cut(uint32_t mid, int axis) {
+        Split split;
+        split.leaf = false;
+        split.mid = mid;
+        split.axis = axis;
+        return split;
+    }
+
     /// Halve the range as it stands: always possible, always shrinks both sides.
     static Split split_by_index(const Task& task, const Bounds3f& centroid_box) {
-        return {false, task.begin + (task.end - task.begin) / 2, centroid_box.longest_axis()};
+        return cut(task.begin + (task.end - task.begin) / 2, centroid_box.longest_axis());
     }
 
     /// Strict weak order on centroids along `axis`, ties broken by index (deterministic).
@@ -133,7 +159,7 @@ private:
         const int axis = centroid_box.longest_axis();
         const uint32_t mid = task.begin + (task.end - task.begin) / 2;
         std::nth_element(at(task.begin), at(mid), at(task.end), centroid_less(axis));
-        return {false, mid, axis};
+        return cut(mid, axis);
     }
 
     /// SAH decision shared by both SAH builders. `best_sum` is min over candidate splits of
@@ -204,11 +230,37 @@ private:
         }
         if (prefer_leaf(n, area(box), best_sum, must_split)) return {};
         if (best_axis < 0) return split_by_index(task, centroid_box);
+        Split split;
+        split.leaf = false;
+        split.axis = best_axis;
+        split.known = true;
+        // The children's boxes are the unions of their bins' boxes (min/max: exact).
+        const Bounds3f* bin_bounds = &m_bin_bounds[size_t(best_axis * bins)];
+        for (int b = 0; b < bins; ++b) split.box[b <= best_bin ? 0 : 1].extend(bin_bounds[b]);
+        // Hoare-style partition that also gathers each side's centroid bounds.
         const float lo = centroid_box.lo[best_axis], s = scale[best_axis];
-        const auto mid = std::partition(at(task.begin), at(task.end), [&](const Ref& ref) {
-            return bin_of(ref.centroid()[best_axis], lo, s) <= best_bin;
-        });
-        return {false, uint32_t(mid - m_refs.begin()), best_axis};
+        const auto goes_left = [&](const Vec3f& c) {
+            return bin_of(c[best_axis], lo, s) <= best_bin;
+        };
+        uint32_t i = task.begin, j = task.end;
+        for (;;) {
+            while (i < j) {
+                const Vec3f c = m_refs[i].centroid();
+                if (!goes_left(c)) break;
+                split.centroid_box[0].extend(c);
+                ++i;
+            }
+            while (i < j) {
+                const Vec3f c = m_refs[j - 1].centroid();
+                if (goes_left(c)) break;
+                split.centroid_box[1].extend(c);
+                --j;
+            }
+            if (i >= j) break;
+            std::swap(m_refs[i], m_refs[j - 1]); // both now on their side; the loops take them
+        }
+        split.mid = i;
+        return split;
     }
 
     /// Bin of centroid coordinate `c`; the same expression in binning and partitioning keeps
@@ -257,7 +309,7 @@ private:
         // The order is total, so re-sorting reproduces the best axis' sweep order.
         if (best_axis != sorted_axis)
             std::sort(at(task.begin), at(task.end), centroid_less(best_axis));
-        return {false, task.begin + best_left, best_axis};
+        return cut(task.begin + best_left, best_axis);
     }
 
     BuildOptions m_options;
@@ -280,7 +332,9 @@ double sah_cost(const Tree& tree, double traversal_cost, double intersection_cos
     if (tree.nodes.empty()) return 0.0;
     const double root_area = area(tree.nodes[0].bounds);
     double cost = 0.0;
-    for (const Node& node : tree.nodes) {
+    for (size_t i = 0; i < tree.nodes.size(); ++i) {
+        if (tree.padding && i == 1) continue; // the pad after the root
+        const Node& node = tree.nodes[i];
         // In a zero-area scene every box has zero area: weigh every node by 1 instead.
         const double weight = root_area > 0.0 ? area(node.bounds) / root_area : 1.0;
         cost += weight * (node.is_leaf() ? intersection_cost * node.count() : traversal_cost);

@@ -3,6 +3,7 @@
 #include "core/primitive_set.h"
 
 #include <cstdint>
+#include <new>
 #include <vector>
 
 namespace accelbench::bvh {
@@ -43,9 +44,23 @@ constexpr uint32_t kMaxSplitDepth = 64;
 /// Traversal stack size: one entry per level suffices, since each inner node pushes one child.
 constexpr uint32_t kStackSize = kMaxSplitDepth + 40;
 
-/// A built tree: node 0 is the root (no nodes for an empty set).
+/// Allocator aligning the node array to a cache line, so that a pair of sibling nodes (32 B
+/// each, starting at an even index) shares one 64-byte line: one miss per traversal step.
+template <class T> struct CacheLineAllocator {
+    using value_type = T;
+    static constexpr std::align_val_t kAlign{64};
+    CacheLineAllocator() = default;
+    template <class U> CacheLineAllocator(const CacheLineAllocator<U>&) {}
+    T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+    void deallocate(T* p, size_t) { ::operator delete(p, kAlign); }
+    template <class U> bool operator==(const CacheLineAllocator<U>&) const { return true; }
+};
+
+/// A built tree: node 0 is the root (no nodes for an empty set). When the root is split, node 1
+/// is an unused pad so that every sibling pair starts at an even index (one cache line).
 struct Tree {
-    std::vector<Node> nodes;
+    std::vector<Node, CacheLineAllocator<Node>> nodes;
+    uint32_t padding = 0;          ///< unused pad nodes in `nodes` (0 or 1)
     std::vector<uint32_t> indices; ///< PrimitiveSet indices in leaf order
     uint64_t leaves = 0;
     uint32_t depth = 0; ///< edges from the root to the deepest leaf

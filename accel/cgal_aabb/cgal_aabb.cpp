@@ -191,10 +191,14 @@ public:
     }
 
     void build(const PrimitiveSet& prims) override {
+        // No motion blur (no kCapMotionBlur): moving triangles are refused like spheres.
         if (!prims.only_triangles())
-            throw UsageError("cgal-aabb supports triangles only (the set has " +
-                             std::to_string(prims.count(PrimKind::Sphere)) + " spheres and " +
-                             std::to_string(prims.count(PrimKind::Cone)) + " cones)");
+            throw UsageError("cgal-aabb supports triangles only, without motion (the set has " +
+                             std::to_string(prims.count(PrimKind::Sphere)) + " spheres, " +
+                             std::to_string(prims.count(PrimKind::Cone)) + " cones and " +
+                             std::to_string(prims.count(PrimKind::MovingTriangle) +
+                                            prims.count(PrimKind::MovingSphere)) +
+                             " moving primitives)");
         const auto start = std::chrono::steady_clock::now();
         m_built = false;
         m_tree->build(prims);

@@ -113,7 +113,14 @@ public:
         m_tri_map.clear();
         m_sphere_map.clear();
         m_user_map.clear();
+        m_moving_tri_map.clear();
+        m_moving_sphere_map.clear();
         m_vertices.clear();
+        m_moving_vertices[0].clear();
+        m_moving_vertices[1].clear();
+        m_moving_indices.clear();
+        m_moving_sphere_points[0].clear();
+        m_moving_sphere_points[1].clear();
         m_indices.clear();
         m_sphere_points.clear();
         const int64_t bytes_before = m_live_bytes.load();
@@ -135,10 +142,20 @@ public:
             case PrimKind::Cone:
                 m_user_map.push_back(i);
                 break; // no native cone in Embree 3
+            case PrimKind::MovingTriangle:
+                m_moving_tri_map.push_back(i);
+                break;
+            case PrimKind::MovingSphere:
+                // spheres=user: user geometry with the shutter bounds, our kernel at the
+                // ray's time (bit-identical to linear); native: Embree's motion blur.
+                (m_native_spheres ? m_moving_sphere_map : m_user_map).push_back(i);
+                break;
             }
         }
         if (!m_tri_map.empty()) attach_triangles(prims);
         if (!m_sphere_map.empty()) attach_native_spheres(prims);
+        if (!m_moving_tri_map.empty()) attach_moving_triangles(prims);
+        if (!m_moving_sphere_map.empty()) attach_moving_native_spheres(prims);
         if (!m_user_map.empty()) attach_user_geometry();
         rtcCommitScene(m_scene);
         check_error("rtcCommitScene");
@@ -155,6 +172,13 @@ public:
                          m_sphere_points.capacity() * sizeof(float) +
                          (m_tri_map.capacity() + m_sphere_map.capacity() + m_user_map.capacity()) *
                              sizeof(uint32_t);
+        for (int k = 0; k < 2; ++k)
+            m_shared_bytes +=
+                (m_moving_vertices[k].capacity() + m_moving_sphere_points[k].capacity()) *
+                sizeof(float);
+        m_shared_bytes += (m_moving_indices.capacity() + m_moving_tri_map.capacity() +
+                           m_moving_sphere_map.capacity()) *
+                          sizeof(uint32_t);
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
@@ -182,7 +206,8 @@ public:
         if (prim == kNoPrimitive || !closer(t, prim, hit)) return false;
         hit.t = t;
         hit.prim = prim;
-        if (m_geom_kind[rh.hit.geomID] == GeomKind::NativeSpheres) {
+        if (m_geom_kind[rh.hit.geomID] == GeomKind::NativeSpheres ||
+            m_geom_kind[rh.hit.geomID] == GeomKind::MovingNativeSpheres) {
             hit.u = hit.v = 0.0f; // our sphere convention; Embree's point u,v mean nothing here
         } else {
             hit.u = rh.hit.u; // Embree's u,v are the weights of v1 and v2, like ours
@@ -216,12 +241,16 @@ public:
         info.extra["shared_buffer_bytes"] = double(m_shared_bytes);
         info.extra["threads"] = double(m_threads);
         info.extra["user_geometry_prims"] = double(m_user_map.size());
+        info.extra["motion_blur_prims"] =
+            double(m_moving_tri_map.size() + m_moving_sphere_map.size());
         std::ostringstream d;
         d << "embree " << RTC_VERSION_STRING << "; " << embree_isa_report()
           << "; triangle intersector: "
           << (m_robust ? "robust (Pluecker, watertight)" : "default (Moeller-Trumbore)")
           << "; quality=" << m_quality_name
           << "; spheres=" << (m_native_spheres ? "native" : "user") << "; cones=user";
+        if (!m_moving_tri_map.empty() || !m_moving_sphere_map.empty())
+            d << "; motion blur: 2 time steps (Embree interpolates)";
         info.details = d.str();
         return info;
     }
@@ -229,7 +258,13 @@ public:
     bool exact() const override { return false; }
 
 private:
-    enum class GeomKind : uint8_t { Triangles, NativeSpheres, User };
+    enum class GeomKind : uint8_t {
+        Triangles,
+        NativeSpheres,
+        User,
+        MovingTriangles,
+        MovingNativeSpheres
+    };
 
     /// Rays Embree may see: valid ones (checked by the caller) within its component limit.
     static bool accepted(const Ray& r) {
@@ -248,7 +283,7 @@ private:
         // goes in as FLT_MAX, so a ray like d=(0,0,1e-45), whose distance overflows (Embree
         // answered NaN, linear's t is +inf), misses in intersect and occluded alike.
         out.tfar = std::min(r.tmax, std::numeric_limits<float>::max());
-        out.time = r.time;
+        out.time = shutter_time(r.time); // what our moving primitives use, too
         out.mask = 0xffffffffu;
         out.id = 0;
         out.flags = 0;
@@ -256,9 +291,12 @@ private:
 
     uint32_t to_prim(unsigned geom, unsigned local) const {
         if (geom >= m_geom_kind.size()) return kNoPrimitive;
-        const std::vector<uint32_t>& map = m_geom_kind[geom] == GeomKind::Triangles ? m_tri_map
-                                           : m_geom_kind[geom] == GeomKind::NativeSpheres
-                                               ? m_sphere_map
+        const GeomKind kind = m_geom_kind[geom];
+        const std::vector<uint32_t>& map = kind == GeomKind::Triangles         ? m_tri_map
+                                           : kind == GeomKind::NativeSpheres   ? m_sphere_map
+                                           : kind == GeomKind::MovingTriangles ? m_moving_tri_map
+                                           : kind == GeomKind::MovingNativeSpheres
+                                               ? m_moving_sphere_map
                                                : m_user_map;
         return local < map.size() ? map[local] : kNoPrimitive;
     }
@@ -310,6 +348,57 @@ private:
         rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
                                    m_sphere_points.data(), 0, 4 * sizeof(float), count);
         attach(g, GeomKind::NativeSpheres, "sphere geometry");
+    }
+
+    /// Moving triangles with Embree's own motion blur: two time steps (the vertices at shutter
+    /// times 0 and 1, as our PrimitiveSet evaluates them), which Embree interpolates linearly
+    /// at the ray's time; so t differs from ours by rounding and is compared with tolerance.
+    void attach_moving_triangles(const PrimitiveSet& prims) {
+        const size_t count = m_moving_tri_map.size();
+        for (int step = 0; step < 2; ++step) m_moving_vertices[step].assign(count * 9 + 1, 0.0f);
+        m_moving_indices.resize(count * 3);
+        for (size_t k = 0; k < count; ++k) {
+            for (int step = 0; step < 2; ++step) {
+                const TriangleData t = prims.triangle_at(m_moving_tri_map[k], float(step));
+                const Vec3f* v[3] = {&t.v0, &t.v1, &t.v2};
+                for (int c = 0; c < 3; ++c)
+                    for (int a = 0; a < 3; ++a)
+                        m_moving_vertices[step][k * 9 + size_t(c) * 3 + size_t(a)] = (*v[c])[a];
+            }
+            for (int c = 0; c < 3; ++c)
+                m_moving_indices[k * 3 + size_t(c)] = uint32_t(k * 3 + size_t(c));
+        }
+        RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        rtcSetGeometryTimeStepCount(g, 2);
+        for (unsigned step = 0; step < 2; ++step)
+            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, step, RTC_FORMAT_FLOAT3,
+                                       m_moving_vertices[step].data(), 0, 3 * sizeof(float),
+                                       count * 3);
+        rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                   m_moving_indices.data(), 0, 3 * sizeof(uint32_t), count);
+        attach(g, GeomKind::MovingTriangles, "moving triangle geometry");
+    }
+
+    /// Moving spheres with spheres=native: sphere points with two time steps.
+    void attach_moving_native_spheres(const PrimitiveSet& prims) {
+        const size_t count = m_moving_sphere_map.size();
+        for (int step = 0; step < 2; ++step) {
+            m_moving_sphere_points[step].resize(count * 4);
+            for (size_t k = 0; k < count; ++k) {
+                const SphereData s = prims.sphere_at(m_moving_sphere_map[k], float(step));
+                m_moving_sphere_points[step][k * 4 + 0] = s.center.x;
+                m_moving_sphere_points[step][k * 4 + 1] = s.center.y;
+                m_moving_sphere_points[step][k * 4 + 2] = s.center.z;
+                m_moving_sphere_points[step][k * 4 + 3] = std::fabs(s.radius);
+            }
+        }
+        RTCGeometry g = rtcNewGeometry(m_device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+        rtcSetGeometryTimeStepCount(g, 2);
+        for (unsigned step = 0; step < 2; ++step)
+            rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, step, RTC_FORMAT_FLOAT4,
+                                       m_moving_sphere_points[step].data(), 0, 4 * sizeof(float),
+                                       count);
+        attach(g, GeomKind::MovingNativeSpheres, "moving sphere geometry");
     }
 
     /// Spheres (spheres=user) and cones as one user geometry whose callbacks run our own
@@ -410,13 +499,18 @@ private:
     RTCDevice m_device = nullptr;
     RTCScene m_scene = nullptr;
     const PrimitiveSet* m_prims = nullptr;
-    std::vector<GeomKind> m_geom_kind;  ///< by Embree geometry ID
-    std::vector<uint32_t> m_tri_map;    ///< triangle geometry primID -> PrimitiveSet index
-    std::vector<uint32_t> m_sphere_map; ///< native sphere primID -> PrimitiveSet index
-    std::vector<uint32_t> m_user_map;   ///< user geometry primID -> PrimitiveSet index
-    std::vector<float> m_vertices;      ///< shared vertex buffer (float3, padded)
-    std::vector<uint32_t> m_indices;    ///< shared index buffer (uint3)
-    std::vector<float> m_sphere_points; ///< shared float4 (centre, radius) buffer
+    std::vector<GeomKind> m_geom_kind;         ///< by Embree geometry ID
+    std::vector<uint32_t> m_tri_map;           ///< triangle geometry primID -> PrimitiveSet index
+    std::vector<uint32_t> m_sphere_map;        ///< native sphere primID -> PrimitiveSet index
+    std::vector<uint32_t> m_user_map;          ///< user geometry primID -> PrimitiveSet index
+    std::vector<float> m_vertices;             ///< shared vertex buffer (float3, padded)
+    std::vector<uint32_t> m_indices;           ///< shared index buffer (uint3)
+    std::vector<float> m_sphere_points;        ///< shared float4 (centre, radius) buffer
+    std::vector<uint32_t> m_moving_tri_map;    ///< moving triangle primID -> PrimitiveSet index
+    std::vector<uint32_t> m_moving_sphere_map; ///< moving native sphere primID -> index
+    std::vector<float> m_moving_vertices[2];   ///< float3 vertices at shutter times 0 and 1
+    std::vector<uint32_t> m_moving_indices;
+    std::vector<float> m_moving_sphere_points[2]; ///< float4 spheres at shutter times 0 and 1
 
     std::mutex m_error_mutex;
     std::string m_last_error;
@@ -431,7 +525,8 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR_EX(
     EmbreeAccel, "embree", "Intel Embree 3 BVH (external baseline, compared with tolerance)",
-    kCapTriangles | kCapSpheres | kCapCones, /*baseline=*/true, /*test_only=*/false,
+    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur, /*baseline=*/true,
+    /*test_only=*/false,
     {{"quality", "medium", "BVH build quality: low|medium|high (RTC_BUILD_QUALITY_*)"},
      {"robust", "false", "RTC_SCENE_FLAG_ROBUST: watertight triangle test, no fast paths"},
      {"threads", "1", "build threads (rtcNewDevice \"threads=N\"), 1..1024"},

@@ -1,5 +1,6 @@
 /// `grid`: uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987). See README.md.
 #include "accel/grid/grid.h"
+#include "accel/api/prune_window.h"
 
 #include "core/errors.h"
 
@@ -263,9 +264,13 @@ void GridAccel::build(const PrimitiveSet& prims) {
         m_offsets[c] = running;
     }
     m_offsets[cells] = running;
-    m_refs.resize(total);
+    std::vector<uint32_t> refs(total);
     for (uint32_t i = n_prims; i-- > 0;)
-        for_each_cell(i, [&](size_t c) { m_refs[--m_offsets[c]] = i; });
+        for_each_cell(i, [&](size_t c) { refs[--m_offsets[c]] = i; });
+    // Triangle copies for the leaf fast path, unless they would break the memory cap.
+    const double bytes =
+        (cells_d + 1.0 + double(total)) * 4.0 + double(LeafRefs::copy_bytes(prims, total));
+    m_refs.assign(prims, std::move(refs), bytes <= cap_bytes);
     m_build_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -273,7 +278,10 @@ void GridAccel::build(const PrimitiveSet& prims) {
 template <class Visit> void GridAccel::walk(PreparedRay& r, Visit&& visit) const {
     if (m_offsets.empty()) return;
     float t_enter = 0.0f;
-    if (!intersect_box<true>(r, m_bounds, r.ray.tmin, r.ray.tmax, &t_enter)) return;
+    // Clip with the widened upper bound of the hierarchies: on flat bounds the computed entry
+    // can lie an ulp beyond a hit whose t equals tmax (found by tests/test_property.cpp).
+    const PruneWindow window(r, max_abs_coordinate(m_bounds));
+    if (!intersect_box<true>(r, m_bounds, r.ray.tmin, window.upper(r.ray.tmax), &t_enter)) return;
     if (!(t_enter < kInf)) return; // d = 0 on an axis outside the slab with tmax = inf
     // Start slightly early so a hit just before the computed entry point is not cut off.
     const float t_start = t_enter * (1.0f - kSlack);
@@ -332,10 +340,8 @@ static inline bool keep_walking(float t_exit, float tmax) {
     return !(t_exit > tmax * (1.0f + kSlack));
 }
 
-template <bool kStats>
-bool GridAccel::intersect_impl(Ray& ray, Hit& hit, TraversalStats* stats) const {
-    PreparedRay r(ray);
-    if (!r.valid || !m_prims) return false;
+template <bool kStats, bool kAny, LeafMode kMode>
+bool GridAccel::query(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
     const StatsCounter<kStats> count{stats};
     Mailbox mailbox;
     bool found = false;
@@ -344,34 +350,15 @@ bool GridAccel::intersect_impl(Ray& ray, Hit& hit, TraversalStats* stats) const 
         const uint32_t begin = m_offsets[c], end = m_offsets[c + 1];
         if (begin != end) count.leaf();
         for (uint32_t k = begin; k < end; ++k) {
-            const uint32_t prim = m_refs[k];
-            if (m_mailbox && mailbox.seen(prim)) continue;
+            if (m_mailbox && mailbox.seen(m_refs[k])) continue;
             count.test();
-            found |= m_prims->intersect(prim, r, hit);
-        }
-        return keep_walking(t_exit, r.ray.tmax);
-    });
-    if (found) ray.tmax = hit.t;
-    return found;
-}
-
-template <bool kStats> bool GridAccel::occluded_impl(const Ray& ray, TraversalStats* stats) const {
-    PreparedRay r(ray);
-    if (!r.valid || !m_prims) return false;
-    const StatsCounter<kStats> count{stats};
-    Mailbox mailbox;
-    bool found = false;
-    walk(r, [&](size_t c, const int32_t*, float t_exit) {
-        count.step();
-        const uint32_t begin = m_offsets[c], end = m_offsets[c + 1];
-        if (begin != end) count.leaf();
-        for (uint32_t k = begin; k < end; ++k) {
-            const uint32_t prim = m_refs[k];
-            if (m_mailbox && mailbox.seen(prim)) continue;
-            count.test();
-            if (m_prims->occluded(prim, r)) {
-                found = true;
-                return false;
+            if constexpr (kAny) {
+                if (m_refs.occluded<kMode>(k, r)) {
+                    found = true;
+                    return false;
+                }
+            } else {
+                found |= m_refs.intersect<kMode>(k, r, *hit);
             }
         }
         return keep_walking(t_exit, r.ray.tmax);
@@ -380,11 +367,21 @@ template <bool kStats> bool GridAccel::occluded_impl(const Ray& ray, TraversalSt
 }
 
 bool GridAccel::intersect(Ray& ray, Hit& hit, TraversalStats* stats) const {
-    return stats ? intersect_impl<true>(ray, hit, stats) : intersect_impl<false>(ray, hit, stats);
+    PreparedRay r(ray);
+    if (!r.valid || !m_prims) return false;
+    const bool found = dispatch_leaf_mode(stats, m_refs.mode(), [&]<bool kS, LeafMode kM>() {
+        return query<kS, false, kM>(r, &hit, stats);
+    });
+    if (found) ray.tmax = hit.t;
+    return found;
 }
 
 bool GridAccel::occluded(const Ray& ray, TraversalStats* stats) const {
-    return stats ? occluded_impl<true>(ray, stats) : occluded_impl<false>(ray, stats);
+    PreparedRay r(ray);
+    if (!r.valid || !m_prims) return false;
+    return dispatch_leaf_mode(stats, m_refs.mode(), [&]<bool kS, LeafMode kM>() {
+        return query<kS, true, kM>(r, nullptr, stats);
+    });
 }
 
 std::vector<std::array<uint32_t, 3>> GridAccel::cell_path(const Ray& ray) const {
@@ -409,8 +406,7 @@ AccelInfo GridAccel::info() const {
     info.extra["cells_z"] = m_res[2];
     info.refs_per_prim =
         m_prims && !m_prims->empty() ? double(m_refs.size()) / double(m_prims->size()) : 0.0;
-    info.bytes = sizeof(*this) + m_offsets.size() * sizeof(uint32_t) +
-                 m_refs.size() * sizeof(uint32_t) +
+    info.bytes = sizeof(*this) + m_offsets.size() * sizeof(uint32_t) + m_refs.bytes() +
                  (m_planes[0].size() + m_planes[1].size() + m_planes[2].size()) * sizeof(float);
     info.build_seconds = m_build_seconds;
     std::ostringstream details;
@@ -422,7 +418,7 @@ AccelInfo GridAccel::info() const {
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     GridAccel, "grid", "uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987)",
-    kCapTriangles | kCapSpheres | kCapCones,
+    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
     {{"lambda", "3", "density: about lambda*N^(1/3) cells along the longest axis (> 0)"},
      {"resolution", "0", "cells per axis: 0 = use lambda, N, or NXxNYxNZ"},
      {"insert", "bbox",

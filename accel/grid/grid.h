@@ -3,6 +3,7 @@
 /// Amanatides & Woo, "A fast voxel traversal algorithm for ray tracing" (Eurographics 1987).
 /// The class is exposed (not only registered) so tests can inspect the cell walk.
 #include "accel/api/registry.h"
+#include "accel/api/traversal_leaf.h"
 
 #include <array>
 #include <vector>
@@ -31,8 +32,9 @@ public:
 
 private:
     template <class Visit> void walk(PreparedRay& r, Visit&& visit) const;
-    template <bool kStats> bool intersect_impl(Ray& ray, Hit& hit, TraversalStats* stats) const;
-    template <bool kStats> bool occluded_impl(const Ray& ray, TraversalStats* stats) const;
+    /// Closest hit (kAny false, `hit` non-null) or any hit along the DDA walk.
+    template <bool kStats, bool kAny, LeafMode kMode>
+    bool query(PreparedRay& r, Hit* hit, TraversalStats* stats) const;
     void choose_resolution(const PrimitiveSet& prims);
     bool cell_overlaps(const PrimitiveSet& prims, uint32_t prim, uint32_t x, uint32_t y,
                        uint32_t z) const;
@@ -54,7 +56,7 @@ private:
     Vec3f m_inv_cell{0.0f};                     ///< cells per unit length (0 on flat axes)
     float m_margin = 0.0f;                      ///< insertion expansion (absolute)
     std::vector<uint32_t> m_offsets;            ///< cells+1 offsets into m_refs (CSR)
-    std::vector<uint32_t> m_refs;               ///< primitive indices, cell by cell
+    LeafRefs m_refs;                            ///< primitive indices, cell by cell
     uint64_t m_nonempty = 0;
     double m_build_seconds = 0.0;
 };

@@ -3,6 +3,8 @@
 /// and on doing that in O(N log N)"), traversed front to back with a tmin/tmax stack (Wald's
 /// thesis 2004, Havran's TA_B^rec). Robustness scheme: see README.md.
 #include "accel/api/registry.h"
+#include "accel/api/traversal_leaf.h"
+#include "accel/api/traversal_stack.h"
 #include "core/errors.h"
 
 #include <algorithm>
@@ -34,35 +36,6 @@ struct KdNode {
 static_assert(sizeof(KdNode) == 8);
 
 constexpr uint32_t kMaxPayload = (1u << 30) - 1;
-
-/// Restrict [lo, hi] to the t where s(t) = s_o + t/inv is at most `pad` (the half-space s <= 0
-/// thickened by pad). inv = 1/s_d may be +-inf; a NaN bound (ray exactly on the thickened
-/// boundary, parallel to it) does not restrict, by the order of the comparisons.
-inline void clip_below(float s_o, float inv, float pad, float& lo, float& hi) {
-    const float t = (pad - s_o) * inv;
-    if (std::signbit(inv))
-        lo = t > lo ? t : lo;
-    else
-        hi = t < hi ? t : hi;
-}
-
-/// As clip_below for the half-space s >= 0 thickened by pad.
-inline void clip_above(float s_o, float inv, float pad, float& lo, float& hi) {
-    const float t = (-pad - s_o) * inv;
-    if (std::signbit(inv))
-        hi = t < hi ? t : hi;
-    else
-        lo = t > lo ? t : lo;
-}
-
-/// Spatial slack of one ray: cells are treated as thickened by this much, which absorbs the
-/// rounding of split distances and of the primitive kernels (see README). R = largest
-/// coordinate magnitude of the origin or the scene; 2^-16 R is ~128 float ulps of R.
-inline float ray_pad(const PreparedRay& r, float scene_abs) {
-    const Vec3f& o = r.ray.origin;
-    const float ro = std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z), scene_abs});
-    return std::max(ro * 0x1p-16f, 0x1p-126f);
-}
 
 enum EventType : uint8_t { kEnd = 0, kPlanar = 1, kStart = 2 };
 
@@ -118,6 +91,8 @@ Bounds3f clip_triangle(const TriangleData& t, const Bounds3f& tri_box, const Bou
     poly[2] = Vec3d(t.v2);
     for (int a = 0; a < 3 && n > 0; ++a) {
         for (int side = 0; side < 2 && n > 0; ++side) {
+            // A plane the triangle's box does not cross keeps every vertex: skip it.
+            if (side == 0 ? tri_box.lo[a] >= cell.lo[a] : tri_box.hi[a] <= cell.hi[a]) continue;
             const double plane = side == 0 ? double(cell.lo[a]) : double(cell.hi[a]);
             auto inside = [&](const Vec3d& p) { return side == 0 ? p[a] >= plane : p[a] <= plane; };
             int m = 0;
@@ -177,6 +152,7 @@ public:
         m_prims = &prims;
         m_nodes.clear();
         m_indices.clear();
+        m_leaf.clear();
         m_depth = 0;
         m_leaves = m_empty_leaves = 0;
         m_sah = 0.0;
@@ -205,6 +181,11 @@ public:
         }
         std::sort(events.begin(), events.end(), event_less);
         build_node(m_bounds, ids, events, 0);
+        // Triangle copies for the leaf fast path, unless they would break the memory cap.
+        const bool copies =
+            double(bytes() + LeafRefs::copy_bytes(prims, m_indices.size())) <= m_max_bytes;
+        m_leaf.assign(prims, std::move(m_indices), copies);
+        m_indices.clear();
         m_side.clear();
         m_side.shrink_to_fit();
         m_build_seconds =
@@ -214,8 +195,9 @@ public:
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
         PreparedRay r(ray);
         if (!r.valid || !m_prims || m_prims->empty()) return false;
-        const bool found =
-            stats ? traverse<true, false>(r, &hit, stats) : traverse<false, false>(r, &hit, stats);
+        const bool found = dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
+            return traverse<kS, false, kM>(r, &hit, stats);
+        });
         if (found) ray.tmax = hit.t;
         return found;
     }
@@ -223,8 +205,9 @@ public:
     bool occluded(const Ray& ray, TraversalStats* stats) const override {
         PreparedRay r(ray);
         if (!r.valid || !m_prims || m_prims->empty()) return false;
-        return stats ? traverse<true, true>(r, nullptr, stats)
-                     : traverse<false, true>(r, nullptr, stats);
+        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
+            return traverse<kS, true, kM>(r, nullptr, stats);
+        });
     }
 
     Bounds3f bounds() const override { return m_bounds; }
@@ -235,7 +218,7 @@ public:
         info.leaves = m_leaves;
         info.depth = uint32_t(m_depth);
         info.refs_per_prim =
-            m_prims && !m_prims->empty() ? double(m_indices.size()) / double(m_prims->size()) : 0.0;
+            m_prims && !m_prims->empty() ? double(m_leaf.size()) / double(m_prims->size()) : 0.0;
         info.sah_cost = m_sah;
         info.bytes = bytes();
         info.build_seconds = m_build_seconds;
@@ -253,7 +236,8 @@ private:
     };
 
     uint64_t bytes() const {
-        return m_nodes.size() * sizeof(KdNode) + m_indices.size() * sizeof(uint32_t);
+        return m_nodes.size() * sizeof(KdNode) + m_indices.size() * sizeof(uint32_t) +
+               m_leaf.bytes();
     }
 
     void check_memory() const {
@@ -326,8 +310,9 @@ private:
                 np = planars;
                 nr -= planars + ends;
                 if (p >= box.lo[k] && p <= box.hi[k]) {
+                    // Without planar primitives both placements cost the same: one evaluation.
                     const double cost_l = sah(box, inv_area, k, p, nl + np, nr);
-                    const double cost_r = sah(box, inv_area, k, p, nl, nr + np);
+                    const double cost_r = np ? sah(box, inv_area, k, p, nl, nr + np) : cost_l;
                     const bool left = cost_l < cost_r;
                     const double cost = left ? cost_l : cost_r;
                     const uint32_t cl = left ? nl + np : nl, cr = left ? nr : nr + np;
@@ -379,8 +364,13 @@ private:
 
         // Classify (Wald & Havran, Alg. 5): everything straddles until an event says otherwise.
         for (uint32_t id : ids) m_side[id] = kBoth;
-        for (const Event& e : events) {
-            if (e.axis != k) continue;
+        // Only the split axis's events decide sides; they are contiguous (sorted by axis).
+        const auto axis_begin = std::partition_point(events.begin(), events.end(),
+                                                     [k](const Event& e) { return e.axis < k; });
+        const auto axis_end = std::partition_point(axis_begin, events.end(),
+                                                   [k](const Event& e) { return e.axis == k; });
+        for (auto it = axis_begin; it != axis_end; ++it) {
+            const Event& e = *it;
             if (e.type == kEnd && e.pos <= xi)
                 m_side[e.prim] = kLeftOnly;
             else if (e.type == kStart && e.pos >= xi)
@@ -447,12 +437,23 @@ private:
         build_node(box_r, ids_r, events_r, depth + 1);
     }
 
-    /// Front-to-back stack traversal over thickened cells. A node is skipped only when its
-    /// entry t exceeds the current tmax (closed: equal t may still give a lower index).
-    template <bool kStats, bool kAny>
+    /// The node layout as traverse_split_tree sees it.
+    struct TreeView {
+        const KdNode* nodes;
+        bool is_leaf(uint32_t idx) const { return nodes[idx].leaf(); }
+        uint32_t above(uint32_t idx) const { return nodes[idx].payload(); }
+        void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
+            const int k = nodes[idx].axis();
+            s_o = r.ray.origin[k] - nodes[idx].split;
+            inv = r.inv_dir[k];
+        }
+    };
+
+    /// Front-to-back stack traversal over thickened cells (accel/api/traversal_stack.h).
+    template <bool kStats, bool kAny, LeafMode kMode>
     bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
         const StatsCounter<kStats> count{stats};
-        const float pad = ray_pad(r, m_scene_abs);
+        const float pad = split_tree_pad(r, m_scene_abs);
         const Vec3f& o = r.ray.origin;
         float tn = r.ray.tmin, tf = r.ray.tmax;
         for (int a = 0; a < 3; ++a) {
@@ -460,74 +461,25 @@ private:
             clip_below(o[a] - m_bounds.hi[a], r.inv_dir[a], pad, tn, tf);
         }
         if (!(tn <= tf)) return false;
-
-        struct Entry {
-            uint32_t node;
-            float tn, tf;
-        };
-        Entry stack[kStackSize];
-        int top = 0;
-        stack[top++] = {0, tn, tf};
         bool found = false;
-        while (top > 0) {
-            Entry e = stack[--top];
-            if (e.tn > r.ray.tmax) continue;
-            uint32_t idx = e.node;
-            bool alive = true;
-            while (!m_nodes[idx].leaf()) {
-                count.step();
-                const KdNode& node = m_nodes[idx];
-                const int k = node.axis();
-                const float s_o = o[k] - node.split;
-                const float inv = r.inv_dir[k];
-                float l_lo = e.tn, l_hi = e.tf, r_lo = e.tn, r_hi = e.tf;
-                clip_below(s_o, inv, pad, l_lo, l_hi);
-                clip_above(s_o, inv, pad, r_lo, r_hi);
-                const bool visit_l = l_lo <= l_hi && l_lo <= r.ray.tmax;
-                const bool visit_r = r_lo <= r_hi && r_lo <= r.ray.tmax;
-                const uint32_t below = idx + 1, above = node.payload();
-                if (visit_l && visit_r) {
-                    const bool below_first = !std::signbit(inv);
-                    if (below_first) {
-                        stack[top++] = {above, r_lo, r_hi};
-                        idx = below;
-                        e.tn = l_lo;
-                        e.tf = l_hi;
+        const bool stopped = traverse_split_tree<kStackSize>(
+            TreeView{m_nodes.data()}, r, pad, tn, tf, count, [&](uint32_t idx) {
+                const KdNode& leaf = m_nodes[idx];
+                const uint32_t n = leaf.payload();
+                if (n == 0) return false;
+                count.leaf();
+                const size_t first = leaf.prim_offset;
+                for (size_t k = first; k < first + n; ++k) {
+                    count.test();
+                    if constexpr (kAny) {
+                        if (m_leaf.occluded<kMode>(k, r)) return true;
                     } else {
-                        stack[top++] = {below, l_lo, l_hi};
-                        idx = above;
-                        e.tn = r_lo;
-                        e.tf = r_hi;
+                        found |= m_leaf.intersect<kMode>(k, r, *hit);
                     }
-                } else if (visit_l) {
-                    idx = below;
-                    e.tn = l_lo;
-                    e.tf = l_hi;
-                } else if (visit_r) {
-                    idx = above;
-                    e.tn = r_lo;
-                    e.tf = r_hi;
-                } else {
-                    alive = false;
-                    break;
                 }
-            }
-            if (!alive) continue;
-            const KdNode& leaf = m_nodes[idx];
-            const uint32_t n = leaf.payload();
-            if (n == 0) continue;
-            count.leaf();
-            const uint32_t* ids = m_indices.data() + leaf.prim_offset;
-            for (uint32_t i = 0; i < n; ++i) {
-                count.test();
-                if constexpr (kAny) {
-                    if (m_prims->occluded(ids[i], r)) return true;
-                } else {
-                    found |= m_prims->intersect(ids[i], r, *hit);
-                }
-            }
-        }
-        return found;
+                return false;
+            });
+        return kAny ? stopped : found;
     }
 
     // Parameters.
@@ -538,7 +490,8 @@ private:
     // Build state and result.
     const PrimitiveSet* m_prims = nullptr;
     std::vector<KdNode> m_nodes;
-    std::vector<uint32_t> m_indices;
+    std::vector<uint32_t> m_indices; ///< references during the build, then moved to m_leaf
+    LeafRefs m_leaf;
     std::vector<uint8_t> m_side;
     Bounds3f m_bounds;
     float m_scene_abs = 0.0f;
@@ -552,7 +505,7 @@ private:
 ACCELBENCH_REGISTER_ACCELERATOR(
     KdTreeAccel, "kdtree",
     "SAH kd-tree, O(N log N) event build with perfect splits (Wald & Havran 2006)",
-    kCapTriangles | kCapSpheres | kCapCones,
+    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
     {{"ct", "1", "traversal cost C_T of the SAH"},
      {"ci", "1.5", "intersection cost C_I of the SAH"},
      {"max_depth", "0", "depth cap; 0 = 8 + 1.3 log2 N (Havran), at most 60"},

@@ -78,6 +78,6 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR(LinearAccel, "linear",
                                 "every primitive tested for every ray; the reference",
-                                kCapTriangles | kCapSpheres | kCapCones, {});
+                                kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur, {});
 
 } // namespace accelbench

@@ -3,6 +3,7 @@
 /// (WSCG 2000), with explicit mid-plane crossing times instead of mirrored directions so that
 /// zero direction components need no special octant. See README.md.
 #include "accel/api/registry.h"
+#include "accel/api/traversal_leaf.h"
 
 #include "core/errors.h"
 
@@ -27,7 +28,7 @@ constexpr size_t kMaxRefGrowth = 4;
 constexpr uint32_t kInner = 0xffffffffu;
 
 /// Inner node: `first` is the index of its 8 consecutive children (bit a of the child index
-/// set = upper half on axis a). Leaf: `count` references starting at m_refs[first].
+/// set = upper half on axis a). Leaf: `count` references starting at m_leaf[first].
 struct Node {
     uint32_t first = 0;
     uint32_t count = 0; ///< kInner for inner nodes
@@ -88,9 +89,10 @@ public:
         m_prims = &prims;
         m_bounds = prims.total_bounds();
         m_nodes.clear();
-        m_refs.clear();
+        m_build_refs.clear();
+        m_leaf.clear();
         m_depth = 0;
-        m_leaves = m_empty_leaves = 0;
+        m_leaves = m_empty_leaves = m_largest_leaf = 0;
         if (prims.empty()) {
             m_build_seconds = 0.0;
             return;
@@ -114,18 +116,27 @@ public:
         for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
         m_nodes.emplace_back();
         build_node(0, m_root, all, 0);
+        // Triangle copies for the leaf fast path, unless they would break the memory cap.
+        const double bytes = double(m_nodes.size()) * sizeof(Node) +
+                             double(m_build_refs.size()) * 4 +
+                             double(LeafRefs::copy_bytes(prims, m_build_refs.size()));
+        m_leaf.assign(prims, std::move(m_build_refs), bytes <= m_cap_bytes);
+        m_build_refs.clear();
         m_build_seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
-        return stats ? query<true, false>(ray, &hit, stats) : query<false, false>(ray, &hit, stats);
+        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
+            return query<kS, false, kM>(ray, &hit, stats);
+        });
     }
 
     bool occluded(const Ray& ray, TraversalStats* stats) const override {
         Ray copy = ray;
-        return stats ? query<true, true>(copy, nullptr, stats)
-                     : query<false, true>(copy, nullptr, stats);
+        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
+            return query<kS, true, kM>(copy, nullptr, stats);
+        });
     }
 
     Bounds3f bounds() const override { return m_bounds; }
@@ -136,20 +147,22 @@ public:
         info.leaves = m_leaves;
         info.depth = m_depth;
         info.extra["empty_leaves"] = double(m_empty_leaves);
+        info.extra["largest_leaf"] = double(m_largest_leaf);
         info.refs_per_prim =
-            m_prims && !m_prims->empty() ? double(m_refs.size()) / double(m_prims->size()) : 0.0;
-        info.bytes = sizeof(*this) + m_nodes.size() * sizeof(Node) + m_refs.size() * 4;
+            m_prims && !m_prims->empty() ? double(m_leaf.size()) / double(m_prims->size()) : 0.0;
+        info.bytes = sizeof(*this) + m_nodes.size() * sizeof(Node) + m_leaf.bytes();
         info.build_seconds = m_build_seconds;
         return info;
     }
 
 private:
     void check_memory() const {
-        const double bytes = double(m_nodes.size()) * sizeof(Node) + double(m_refs.size()) * 4;
+        const double bytes =
+            double(m_nodes.size()) * sizeof(Node) + double(m_build_refs.size()) * 4;
         if (bytes > m_cap_bytes) {
             std::ostringstream msg;
             msg << "accelerator 'octree': the build needs more than " << bytes / 1048576.0
-                << " MB (" << m_nodes.size() << " nodes, " << m_refs.size()
+                << " MB (" << m_nodes.size() << " nodes, " << m_build_refs.size()
                 << " references), more than max_mb=" << m_max_mb
                 << " (lower max_depth, raise leaf_size or max_mb)";
             throw UsageError(msg.str());
@@ -157,9 +170,10 @@ private:
     }
 
     void make_leaf(uint32_t node, const std::vector<uint32_t>& items) {
-        ACCELBENCH_CHECK_OP(m_refs.size() + items.size(), <, size_t(kInner));
-        m_nodes[node] = Node{uint32_t(m_refs.size()), uint32_t(items.size())};
-        m_refs.insert(m_refs.end(), items.begin(), items.end());
+        ACCELBENCH_CHECK_OP(m_build_refs.size() + items.size(), <, size_t(kInner));
+        m_nodes[node] = Node{uint32_t(m_build_refs.size()), uint32_t(items.size())};
+        m_largest_leaf = std::max<uint64_t>(m_largest_leaf, items.size());
+        m_build_refs.insert(m_build_refs.end(), items.begin(), items.end());
         ++m_leaves;
         if (items.empty()) ++m_empty_leaves;
         check_memory();
@@ -183,17 +197,16 @@ private:
             for (int c = 0; c < 8; ++c)
                 if ((c & upper) == c && ((~c & 7) & lower) == (~c & 7)) lists[c].push_back(prim);
         }
-        size_t nonempty = 0, largest = 0, total = 0;
+        size_t full = 0, total = 0;
         for (const auto& l : lists) {
-            nonempty += !l.empty();
-            largest = std::max(largest, l.size());
+            full += l.size() == items.size();
             total += l.size();
         }
         // Stop when splitting separates nothing: two or more children would each get every
-        // primitive (duplicates, HARD_CASES #8), or references would multiply. A single
-        // non-empty child holding everything only shrinks the region: go on (depth-capped).
-        if (nonempty >= 2 && (largest == items.size() || total > kMaxRefGrowth * items.size()))
-            return make_leaf(node, items);
+        // primitive (duplicates, HARD_CASES #8), or references would multiply. One child
+        // holding everything while others hold a few straddlers is progress (the region
+        // shrinks, e.g. a mesh filling one octant of its root cube): go on (depth-capped).
+        if (full >= 2 || total > kMaxRefGrowth * items.size()) return make_leaf(node, items);
         const uint32_t base = uint32_t(m_nodes.size());
         m_nodes.resize(m_nodes.size() + 8);
         m_nodes[node] = Node{base, kInner};
@@ -224,7 +237,8 @@ private:
         return t0 < kInf;
     }
 
-    template <bool kStats, bool kAny> bool query(Ray& ray, Hit* hit, TraversalStats* stats) const {
+    template <bool kStats, bool kAny, LeafMode kMode>
+    bool query(Ray& ray, Hit* hit, TraversalStats* stats) const {
         PreparedRay r(ray);
         if (!r.valid || m_nodes.empty()) return false;
         float t0, t1;
@@ -233,14 +247,15 @@ private:
         Mailbox mailbox;
         bool found = false;
         // Start slightly early so a hit just before the computed entry is not cut off.
-        visit<kStats, kAny>(0, m_root, t0 * (1.0f - kSlack), t1, r, hit, mailbox, count, found);
+        visit<kStats, kAny, kMode>(0, m_root, t0 * (1.0f - kSlack), t1, r, hit, mailbox, count,
+                                   found);
         if (!kAny && found) ray.tmax = hit->t;
         return found;
     }
 
     /// Visits `node` over [t0, t1] and its children front to back. Returns true to stop the
     /// whole query (any-hit found).
-    template <bool kStats, bool kAny>
+    template <bool kStats, bool kAny, LeafMode kMode>
     bool visit(uint32_t node, const Bounds3f& box, float t0, float t1, PreparedRay& r, Hit* hit,
                Mailbox& mailbox, const StatsCounter<kStats>& count, bool& found) const {
         count.step();
@@ -248,13 +263,12 @@ private:
         if (n.count != kInner) {
             if (n.count) count.leaf();
             for (uint32_t k = n.first; k < n.first + n.count; ++k) {
-                const uint32_t prim = m_refs[k];
-                if (mailbox.seen(prim)) continue;
+                if (mailbox.seen(m_leaf[k])) continue;
                 count.test();
                 if constexpr (kAny) {
-                    if (m_prims->occluded(prim, r)) return found = true;
+                    if (m_leaf.occluded<kMode>(k, r)) return found = true;
                 } else {
-                    found |= m_prims->intersect(prim, r, *hit);
+                    found |= m_leaf.intersect<kMode>(k, r, *hit);
                 }
             }
             return false;
@@ -286,8 +300,8 @@ private:
                 if (pending[a] && (next < 0 || t_mid[a] < t_mid[next])) next = a;
             const float t_exit = next >= 0 ? t_mid[next] : t1;
             if (!keep_walking(t_cur, r.ray.tmax)) return false;
-            if (visit<kStats, kAny>(n.first + uint32_t(child), child_box(box, mid, child), t_cur,
-                                    t_exit, r, hit, mailbox, count, found))
+            if (visit<kStats, kAny, kMode>(n.first + uint32_t(child), child_box(box, mid, child),
+                                           t_cur, t_exit, r, hit, mailbox, count, found))
                 return true;
             if (next < 0 || !keep_walking(t_exit, r.ray.tmax)) return false;
             pending[next] = false;
@@ -306,9 +320,10 @@ private:
     float m_margin = 0.0f;
     double m_cap_bytes = 0.0;
     std::vector<Node> m_nodes;
-    std::vector<uint32_t> m_refs;
+    std::vector<uint32_t> m_build_refs; ///< references during the build, then moved to m_leaf
+    LeafRefs m_leaf;
     uint32_t m_depth = 0;
-    uint64_t m_leaves = 0, m_empty_leaves = 0;
+    uint64_t m_leaves = 0, m_empty_leaves = 0, m_largest_leaf = 0;
     double m_build_seconds = 0.0;
 };
 
@@ -317,7 +332,7 @@ private:
 ACCELBENCH_REGISTER_ACCELERATOR(
     OctreeAccel, "octree",
     "adaptive octree, parametric front-to-back traversal (Revelles, Urena, Lastra 2000)",
-    kCapTriangles | kCapSpheres | kCapCones,
+    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
     {{"max_depth", "16", "maximum depth (root = 0), in [0, 32]"},
      {"leaf_size", "8", "a node with at most this many primitives becomes a leaf"},
      {"max_mb", "4096", "memory cap in MB; a larger build throws"}});

@@ -148,8 +148,7 @@ public:
             {"camera", "background", "materials", "lights", "objects", "render", "description"});
         if (root.contains("description")) string(root["description"], "description");
         if (root.contains("materials")) materials(root["materials"]);
-        if (root.contains("background"))
-            m_scene.background = color(root["background"], "background");
+        if (root.contains("background")) background(root["background"]);
         if (root.contains("lights")) lights(root["lights"]);
         if (root.contains("objects")) objects(root["objects"]);
         if (root.contains("render")) render(root["render"]);
@@ -244,7 +243,7 @@ private:
     void camera(const json& j) {
         const std::string path = "camera";
         expect_object(j, path);
-        check_keys(j, path, {"from", "at", "up", "fov", "hither", "resolution"});
+        check_keys(j, path, {"from", "at", "up", "fov", "hither", "resolution", "lens", "shutter"});
         Camera cam;
         if (j.contains("from")) cam.from = vec3(j["from"], child(path, "from"));
         if (j.contains("at")) cam.at = vec3(j["at"], child(path, "at"));
@@ -265,6 +264,32 @@ private:
             cam.width = int(integer(r[0], child(rp, size_t(0)), 1, 1 << 16));
             cam.height = int(integer(r[1], child(rp, size_t(1)), 1, 1 << 16));
         }
+        if (j.contains("lens")) {
+            // Thin lens: {"aperture": radius, "focus_distance": d} (world units).
+            const std::string lp = child(path, "lens");
+            const json& l = j["lens"];
+            expect_object(l, lp);
+            check_keys(l, lp, {"aperture", "focus_distance"});
+            cam.aperture = float(number(required(l, lp, "aperture"), child(lp, "aperture")));
+            if (cam.aperture < 0.0f) fail(child(lp, "aperture"), "must be >= 0", show(l));
+            if (l.contains("focus_distance")) {
+                cam.focus_distance =
+                    float(number(l["focus_distance"], child(lp, "focus_distance")));
+                if (!(cam.focus_distance > 0.0f))
+                    fail(child(lp, "focus_distance"), "must be > 0", show(l["focus_distance"]));
+            }
+        }
+        if (j.contains("shutter")) {
+            // [open, close] within the motion's time range [0, 1].
+            const std::string sp = child(path, "shutter");
+            const json& sh = j["shutter"];
+            if (!sh.is_array() || sh.size() != 2) fail(sp, "expected [open, close]", show(sh));
+            cam.shutter_open = float(number(sh[0], child(sp, size_t(0))));
+            cam.shutter_close = float(number(sh[1], child(sp, size_t(1))));
+            if (!(0.0f <= cam.shutter_open && cam.shutter_open <= cam.shutter_close &&
+                  cam.shutter_close <= 1.0f))
+                fail(sp, "need 0 <= open <= close <= 1", show(sh));
+        }
         if (cam.from == cam.at) fail(path, "'from' equals 'at'", show(j));
         const Vec3f fwd = cam.at - cam.from;
         const Vec3f side = glm::cross(fwd, cam.up);
@@ -274,12 +299,40 @@ private:
         m_scene.camera = cam;
     }
 
+    /// [r, g, b], or a sky gradient {"zenith", "horizon", "up", "exponent"}.
+    void background(const json& j) {
+        const std::string path = "background";
+        if (!j.is_object()) {
+            m_scene.background = color(j, path);
+            return;
+        }
+        check_keys(j, path, {"zenith", "horizon", "up", "exponent"});
+        SkyGradient sky;
+        sky.up = Vec3f(0.0f, 1.0f, 0.0f);
+        if (j.contains("zenith")) sky.zenith = color(j["zenith"], child(path, "zenith"));
+        if (j.contains("horizon")) sky.horizon = color(j["horizon"], child(path, "horizon"));
+        if (j.contains("up")) {
+            sky.up = vec3(j["up"], child(path, "up"));
+            if (!(glm::length(sky.up) > 0.0f)) fail(child(path, "up"), "up is zero", show(j["up"]));
+            sky.up = glm::normalize(sky.up);
+        }
+        if (j.contains("exponent")) {
+            sky.exponent = float(number(j["exponent"], child(path, "exponent")));
+            if (!(sky.exponent > 0.0f))
+                fail(child(path, "exponent"), "must be > 0", show(j["exponent"]));
+        }
+        m_scene.background = sky.horizon;
+        m_scene.sky = sky;
+    }
+
     void materials(const json& j) {
         expect_object(j, "materials");
         for (const auto& [name, m] : j.items()) {
             const std::string path = "materials." + name;
             expect_object(m, path);
-            check_keys(m, path, {"color", "kd", "ks", "shine", "transmittance", "ior", "emission"});
+            check_keys(m, path,
+                       {"color", "kd", "ks", "shine", "transmittance", "ior", "emission",
+                        "roughness", "samples", "checker"});
             Material mat;
             mat.name = name;
             if (m.contains("color")) mat.color = color(m["color"], child(path, "color"));
@@ -291,6 +344,25 @@ private:
             if (m.contains("ior")) mat.ior = float(number(m["ior"], child(path, "ior")));
             if (m.contains("emission"))
                 mat.emission = color(m["emission"], child(path, "emission"));
+            if (m.contains("roughness")) {
+                mat.roughness = float(number(m["roughness"], child(path, "roughness")));
+                if (!(mat.roughness >= 0.0f && mat.roughness <= 1.0f))
+                    fail(child(path, "roughness"), "must be in [0, 1]", show(m["roughness"]));
+            }
+            if (m.contains("samples"))
+                mat.samples = int(integer(m["samples"], child(path, "samples"), 1, 1024));
+            if (m.contains("checker")) {
+                // {"color": [r, g, b], "size": s}: alternate with that colour over cells of size s.
+                const std::string cp = child(path, "checker");
+                const json& c = m["checker"];
+                expect_object(c, cp);
+                check_keys(c, cp, {"color", "size"});
+                mat.checker_color = color(required(c, cp, "color"), child(cp, "color"));
+                mat.checker_size =
+                    c.contains("size") ? float(number(c["size"], child(cp, "size"))) : 1.0f;
+                if (!(mat.checker_size > 0.0f))
+                    fail(child(cp, "size"), "must be > 0", show(c["size"]));
+            }
             m_material_index[name] = m_builder.add_material(mat);
         }
     }
@@ -310,12 +382,46 @@ private:
             expect_object(l, path);
             const std::string type =
                 l.contains("type") ? string(l["type"], child(path, "type")) : "point";
-            if (type != "point") fail(child(path, "type"), "unknown light type", type);
-            check_keys(l, path, {"type", "position", "color"});
+            Light light;
+            if (type == "point") {
+                check_keys(l, path, {"type", "position", "color"});
+            } else if (type == "rectangle") {
+                check_keys(l, path, {"type", "position", "color", "edges", "samples"});
+                light.shape = LightShape::Rectangle;
+                const std::string ep = child(path, "edges");
+                const json& e = required(l, path, "edges");
+                if (!e.is_array() || e.size() != 2) fail(ep, "expected [edge_u, edge_v]", show(e));
+                light.edge_u = vec3(e[0], child(ep, size_t(0)));
+                light.edge_v = vec3(e[1], child(ep, size_t(1)));
+                if (!(glm::length(glm::cross(light.edge_u, light.edge_v)) > 0.0f))
+                    fail(ep, "edges are zero or parallel", show(e));
+            } else if (type == "disk" || type == "sphere") {
+                check_keys(l, path,
+                           type == "disk"
+                               ? std::initializer_list<const char*>{"type", "position", "color",
+                                                                    "radius", "normal", "samples"}
+                               : std::initializer_list<const char*>{"type", "position", "color",
+                                                                    "radius", "samples"});
+                light.shape = type == "disk" ? LightShape::Disk : LightShape::Sphere;
+                light.radius = float(number(required(l, path, "radius"), child(path, "radius")));
+                if (!(light.radius > 0.0f))
+                    fail(child(path, "radius"), "must be > 0", show(l["radius"]));
+                if (l.contains("normal")) {
+                    light.normal = vec3(l["normal"], child(path, "normal"));
+                    if (!(glm::length(light.normal) > 0.0f))
+                        fail(child(path, "normal"), "normal is zero", show(l["normal"]));
+                    light.normal = glm::normalize(light.normal);
+                }
+            } else {
+                fail(child(path, "type"),
+                     "unknown light type (expected point, rectangle, disk or sphere)", type);
+            }
             if (!l.contains("position")) fail(path, "missing key", "position");
-            PointLight light;
             light.position = vec3(l["position"], child(path, "position"));
             if (l.contains("color")) light.color = color(l["color"], child(path, "color"));
+            light.samples = light.is_area() ? 16 : 1;
+            if (l.contains("samples"))
+                light.samples = int(integer(l["samples"], child(path, "samples"), 1, 4096));
             m_scene.lights.push_back(light);
         }
     }
@@ -333,17 +439,22 @@ private:
             expect_object(o, path);
             const std::string type = string(required(o, path, "type"), child(path, "type"));
             const int line = m_lines.line(path);
+            const uint32_t first = uint32_t(m_scene.prims.size()); // for "motion"
+            if ((type == "cone" || type == "plane") && o.contains("motion"))
+                fail(child(path, "motion"),
+                     "motion is supported for spheres, triangles, polygons and meshes only", type);
             uint32_t mat = 0;
             if (o.contains("material") && type != "mesh")
                 mat = material_ref(o["material"], child(path, "material"));
             if (type == "sphere") {
-                check_keys(o, path, {"type", "material", "center", "radius"});
+                check_keys(o, path, {"type", "material", "center", "radius", "motion"});
                 Vec3f c;
                 float r;
                 if (!geometry_vec3(required(o, path, "center"), child(path, "center"), c)) continue;
                 if (!geometry_number(required(o, path, "radius"), child(path, "radius"), r))
                     continue;
                 m_builder.add_sphere(c, r, mat, line);
+                if (o.contains("motion")) motion(o["motion"], child(path, "motion"), first);
             } else if (type == "cone") {
                 check_keys(o, path,
                            {"type", "material", "base", "base_radius", "apex", "apex_radius"});
@@ -359,7 +470,7 @@ private:
                     continue;
                 m_builder.add_cone(base, rb, apex, ra, mat, line);
             } else if (type == "triangle" || type == "polygon") {
-                check_keys(o, path, {"type", "material", "vertices"});
+                check_keys(o, path, {"type", "material", "vertices", "motion"});
                 const std::string vp = child(path, "vertices");
                 const json& vs = required(o, path, "vertices");
                 expect_array(vs, vp);
@@ -379,6 +490,7 @@ private:
                     m_builder.add_triangle(verts[0], verts[1], verts[2], mat, line);
                 else
                     m_builder.add_polygon(verts, mat, line);
+                if (o.contains("motion")) motion(o["motion"], child(path, "motion"), first);
             } else if (type == "plane") {
                 check_keys(o, path, {"type", "material", "normal", "offset", "point"});
                 if (o.contains("offset") == o.contains("point"))
@@ -396,6 +508,7 @@ private:
                 m_builder.add_plane(n, offset, mat, line);
             } else if (type == "mesh") {
                 mesh(o, path);
+                if (o.contains("motion")) motion(o["motion"], child(path, "motion"), first);
             } else {
                 fail(
                     child(path, "type"),
@@ -406,7 +519,7 @@ private:
     }
 
     void mesh(const json& o, const std::string& path) {
-        check_keys(o, path, {"type", "file", "material", "transform"});
+        check_keys(o, path, {"type", "file", "material", "transform", "motion"});
         const std::string fp = child(path, "file");
         const std::string name = string(required(o, path, "file"), fp);
         const std::string ext = scene_extension(name);
@@ -422,6 +535,22 @@ private:
         if (!std::filesystem::exists(full, ec)) fail(fp, "mesh file not found", name);
         load_geometry_file(full, sub, Role::Mesh);
         sub.finish();
+    }
+
+    /// Per-object "motion": {"translate": [dx, dy, dz]} moves the object's primitives (added
+    /// from index `first` on) linearly by that displacement over the shutter: as written at
+    /// shutter time 0, displaced at time 1 (issue #7).
+    void motion(const json& m, const std::string& path, uint32_t first) {
+        expect_object(m, path);
+        check_keys(m, path, {"translate"});
+        const std::string tp = child(path, "translate");
+        const Vec3f d = vec3(required(m, path, "translate"), tp);
+        if (!is_finite(d)) fail(tp, "displacement overflows float", show(m["translate"]));
+        for (uint32_t i = first; i < m_scene.prims.size(); ++i)
+            if (m_scene.prims.kind(i) == PrimKind::Cone)
+                fail(path, "motion is not supported for cones (this mesh has some)", show(m));
+        if (!m_scene.prims.translate_over_shutter(first, d))
+            fail(tp, "a displaced coordinate is not a finite float", show(m["translate"]));
     }
 
     MeshTransform transform(const json& t, const std::string& path) const {
@@ -453,7 +582,18 @@ private:
     void render(const json& j) {
         const std::string path = "render";
         expect_object(j, path);
-        check_keys(j, path, {"max_depth", "spp", "seed"});
+        check_keys(j, path, {"max_depth", "spp", "seed", "filter"});
+        if (j.contains("filter")) {
+            const std::string f = string(j["filter"], child(path, "filter"));
+            if (f == "box")
+                m_scene.settings.filter = PixelFilter::Box;
+            else if (f == "tent")
+                m_scene.settings.filter = PixelFilter::Tent;
+            else if (f == "gaussian")
+                m_scene.settings.filter = PixelFilter::Gaussian;
+            else
+                fail(child(path, "filter"), "unknown filter (expected box, tent or gaussian)", f);
+        }
         if (j.contains("max_depth"))
             m_scene.settings.max_depth =
                 int(integer(j["max_depth"], child(path, "max_depth"), 0, 64));

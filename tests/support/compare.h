@@ -10,6 +10,7 @@
 #include "accel/api/compare.h"
 #include "accel/api/registry.h"
 #include "core/primitive_set.h"
+#include "tests/conformance/conformance.h"
 
 #include <functional>
 #include <map>
@@ -19,43 +20,16 @@
 namespace accelbench::test {
 
 using accelbench::same_bits; // float and Hit overloads live in accel/api/compare.h
+// Tracing and checking are the conformance library's (shared with `accelbench conformance`);
+// only the helpers that report through Catch2 live here.
+using conformance::check_rays;
+using conformance::CheckReport;
+using conformance::same_bits;
+using conformance::trace;
+using conformance::trace_all;
+using conformance::TraceRecord;
+using conformance::unsupported_reason;
 
-/// What one accelerator answered for one ray.
-struct TraceRecord {
-    bool returned = false; ///< return value of intersect()
-    Hit hit;               ///< hit record after intersect() (started from Hit{})
-    Ray ray_after;         ///< the ray after intersect() (tmax shrunk on a hit)
-    bool occluded = false; ///< occluded() over the original interval
-};
-
-/// Trace `ray` through `accel`: intersect() from a fresh Hit, then occluded().
-TraceRecord trace(const Accelerator& accel, const Ray& ray, TraversalStats* stats = nullptr);
-/// trace() for every ray, in order.
-std::vector<TraceRecord> trace_all(const Accelerator& accel, const std::vector<Ray>& rays);
-
-/// Bitwise equality of every ray field.
-bool same_bits(const Ray& a, const Ray& b);
-
-/// Result of checking a ray set against the reference.
-struct CheckReport {
-    size_t rays = 0;
-    size_t identical = 0;
-    size_t tolerated = 0; ///< classified differences allowed for baselines
-    size_t failures = 0;
-    std::map<std::string, size_t> classes;  ///< count per classification (failures included)
-    std::vector<std::string> failure_lines; ///< the first failing rays, printed as hex floats
-    std::vector<std::string> tolerated_lines;
-    /// One paragraph: counts per class and the first failures.
-    std::string summary() const;
-};
-
-/// Check `accel` on `rays` against linear's records `reference` (from trace_all on linear):
-/// the hit comparison above plus the contract: return value == hit.valid(), ray.tmax == hit.t on
-/// a hit, ray untouched on a miss, hit untouched for invalid rays, occluded() == intersect(),
-/// and the same answer with and without a stats pointer.
-CheckReport check_rays(const Accelerator& accel, const PrimitiveSet& prims,
-                       const std::vector<Ray>& rays, const std::vector<TraceRecord>& reference,
-                       size_t max_lines = 8);
 /// check_rays against a freshly built linear accelerator.
 CheckReport check_against_linear(const Accelerator& accel, const PrimitiveSet& prims,
                                  const std::vector<Ray>& rays, size_t max_lines = 8);
@@ -65,9 +39,6 @@ CheckReport check_against_linear(const Accelerator& accel, const PrimitiveSet& p
 /// the report with the failing rays in hex). Tolerated baseline differences are WARNed.
 void check_all_against_linear(const PrimitiveSet& prims, const std::vector<Ray>& rays,
                               const std::string& context);
-
-/// Empty when accelerator `name` supports every primitive kind in `prims`, else the reason.
-std::string unsupported_reason(const std::string& name, const PrimitiveSet& prims);
 
 /// Run `fn(name, accel)` for every registered accelerator (test-only ones excluded) built on
 /// `prims`, skipping with a WARN those lacking a capability the set needs.

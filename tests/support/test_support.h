@@ -2,16 +2,21 @@
 /// Shared helpers for the tests: running the CLI, hex-float printing, sizing heavy cases.
 #include "accel/api/registry.h"
 #include "core/primitive_set.h"
+#include "tests/conformance/conformance.h"
 
 #include <string>
 #include <vector>
 
 namespace accelbench::test {
 
-/// ACCELBENCH_TEST_SCALE (default 1.0): multiply heavy case sizes by it for local runs.
-double scale();
-/// `base` scaled by scale(), at least 1.
-size_t scaled(size_t base);
+// Sizing, hex printing, the accelerator list and building come from the conformance library
+// (outside a conformance case they cover every registered accelerator).
+using conformance::accelerator_names;
+using conformance::build;
+using conformance::describe;
+using conformance::hex;
+using conformance::scale;
+using conformance::scaled;
 
 /// Output and exit code of a command run through the shell.
 struct CommandResult {
@@ -26,17 +31,5 @@ CommandResult run_cli(const std::string& args);
 std::string data_path(const std::string& relative);
 /// Write `text` to a fresh temporary file with the given suffix and return its path.
 std::string write_temp_file(const std::string& text, const std::string& suffix);
-
-/// "%a" rendering of floats, for printing failing rays and primitives exactly.
-std::string hex(float x);
-std::string hex(const Vec3f& v);
-std::string describe(const Ray& r);
-std::string describe(const Hit& h);
-
-/// Names of every registered accelerator (test-only ones excluded unless asked).
-std::vector<std::string> accelerator_names(bool include_test_only = false);
-
-/// Build accelerator `spec` over `prims`.
-AcceleratorInstance build(const std::string& spec, const PrimitiveSet& prims);
 
 } // namespace accelbench::test

@@ -1,4 +1,4 @@
-#include "support/hard_case_scenes.h"
+#include "tests/conformance/hard_case_scenes.h"
 
 #include <cmath>
 

@@ -1,0 +1,107 @@
+#pragma once
+/// Front-to-back stack traversal of a binary space-partitioning tree (kd-tree or general BSP),
+/// shared by accel/kdtree and accel/bsp: Havran's recursive TA_B^rec in its stack form (Wald's
+/// thesis 2004), over split planes thickened by a spatial pad so that rounding of the
+/// plane distances never drops a child holding a hit (see accel/kdtree/README.md).
+#include "core/intersect.h"
+#include "core/stats.h"
+
+#include <cmath>
+#include <cstdint>
+
+namespace accelbench {
+
+/// Restrict [lo, hi] to the t where s(t) = s_o + t/inv is at most `pad` (the half-space s <= 0
+/// thickened by pad). inv = 1/s_d may be +-inf; a NaN bound (ray exactly on the thickened
+/// boundary, parallel to it) does not restrict, by the order of the comparisons.
+inline void clip_below(float s_o, float inv, float pad, float& lo, float& hi) {
+    const float t = (pad - s_o) * inv;
+    if (std::signbit(inv))
+        lo = t > lo ? t : lo;
+    else
+        hi = t < hi ? t : hi;
+}
+
+/// As clip_below for the half-space s >= 0 thickened by pad.
+inline void clip_above(float s_o, float inv, float pad, float& lo, float& hi) {
+    const float t = (-pad - s_o) * inv;
+    if (std::signbit(inv))
+        hi = t < hi ? t : hi;
+    else
+        lo = t > lo ? t : lo;
+}
+
+/// Spatial slack of one ray: cells are treated as thickened by this much, which absorbs the
+/// rounding of split distances and of the primitive kernels. R = largest coordinate magnitude
+/// of the origin or the scene; 2^-16 R is ~128 float ulps of R.
+inline float split_tree_pad(const PreparedRay& r, float scene_abs) {
+    const Vec3f& o = r.ray.origin;
+    const float ro = std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z), scene_abs});
+    return std::max(ro * 0x1p-16f, 0x1p-126f);
+}
+
+/// Walks a tree whose interior node idx has its "below" child at idx + 1 and its "above"
+/// child elsewhere, front to back, calling `leaf(idx)` for each reached leaf in ray order.
+/// Tree must provide `bool is_leaf(uint32_t)`, `uint32_t above(uint32_t)` and
+/// `void plane(uint32_t, const PreparedRay&, float& s_o, float& inv)` (signed distance of the
+/// origin to the plane, positive above, and 1 / its rate along the ray). `leaf` returns true
+/// to stop the walk (any-hit found). A node is skipped only when its entry t exceeds the
+/// current r.ray.tmax (closed: an equal-t hit with a lower index may lie there).
+/// [tn, tf] is the ray's interval inside the (thickened) root cell. Returns true if stopped.
+template <int kStackSize, bool kStats, class Tree, class Leaf>
+bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, float tn, float tf,
+                         const StatsCounter<kStats>& count, Leaf&& leaf) {
+    struct Entry {
+        uint32_t node;
+        float tn, tf;
+    };
+    Entry stack[kStackSize];
+    int top = 0;
+    stack[top++] = {0, tn, tf};
+    while (top > 0) {
+        Entry e = stack[--top];
+        if (e.tn > r.ray.tmax) continue;
+        uint32_t idx = e.node;
+        bool alive = true;
+        while (!tree.is_leaf(idx)) {
+            count.step();
+            float s_o, inv;
+            tree.plane(idx, r, s_o, inv);
+            float b_lo = e.tn, b_hi = e.tf, a_lo = e.tn, a_hi = e.tf;
+            clip_below(s_o, inv, pad, b_lo, b_hi);
+            clip_above(s_o, inv, pad, a_lo, a_hi);
+            const bool visit_b = b_lo <= b_hi && b_lo <= r.ray.tmax;
+            const bool visit_a = a_lo <= a_hi && a_lo <= r.ray.tmax;
+            const uint32_t below = idx + 1, above = tree.above(idx);
+            if (visit_b && visit_a) {
+                // Below first when the ray moves towards "above" (s grows along the ray).
+                if (!std::signbit(inv)) {
+                    stack[top++] = {above, a_lo, a_hi};
+                    idx = below;
+                    e.tn = b_lo;
+                    e.tf = b_hi;
+                } else {
+                    stack[top++] = {below, b_lo, b_hi};
+                    idx = above;
+                    e.tn = a_lo;
+                    e.tf = a_hi;
+                }
+            } else if (visit_b) {
+                idx = below;
+                e.tn = b_lo;
+                e.tf = b_hi;
+            } else if (visit_a) {
+                idx = above;
+                e.tn = a_lo;
+                e.tf = a_hi;
+            } else {
+                alive = false;
+                break;
+            }
+        }
+        if (alive && leaf(idx)) return true;
+    }
+    return false;
+}
+
+} // namespace accelbench
