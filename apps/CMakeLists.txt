@@ -16,7 +16,8 @@ target_compile_definitions(accelbench_app_support PRIVATE
   ACCELBENCH_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}} -ffp-contract=off")
 
 add_executable(accelbench main.cpp basic_commands.cpp crosscheck.cpp bench_command.cpp
-  report_command.cpp merge_command.cpp accuracy_command.cpp conformance_command.cpp)
+  report_command.cpp merge_command.cpp accuracy_command.cpp conformance_command.cpp
+  report_effects.cpp)
 target_compile_definitions(accelbench PRIVATE ACCELBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(accelbench PRIVATE accelbench_app_support accelbench_accelerators
   accelbench_loaders accelbench_integrators accelbench_scene_generators accelbench_bench_matrix

@@ -3,6 +3,7 @@
 #include "apps/accuracy_sweep.h"
 #include "apps/app.h"
 #include "apps/commands.h"
+#include "apps/report_effects.h"
 #include "bench/matrix.h"
 #include "core/errors.h"
 #include "core/image.h"
@@ -138,7 +139,7 @@ Runner add_report_command(CLI::App& app) {
         base.progress = false;
         std::vector<size_t> soups = {1000, 10000, 100000};
         if (!a->quick) soups.push_back(1000000);
-        Eta eta(scenes.size() * 2 + (a->scaling ? soups.size() : 0) + 2);
+        Eta eta(scenes.size() * 2 + (a->scaling ? soups.size() : 0) + 3);
 
         for (const std::string& scene_arg : scenes) {
             const std::string name = bench_scene_name(scene_arg);
@@ -223,6 +224,16 @@ Runner add_report_command(CLI::App& app) {
             run_accuracy(acc, log);
         }
         eta.step("accuracy sweep");
+        const fs::path effects = dir / "results" / "effects.json";
+        if (!fs::exists(effects)) { // effect and motion-blur costs (issue #7)
+            EffectCostArgs ec;
+            ec.quick = a->quick;
+            ec.accels = a->accels;
+            ec.json_out = effects.string();
+            std::ofstream log((dir / "results" / "effects.txt").string());
+            run_effect_costs(ec, log);
+        }
+        eta.step("effect and motion-blur costs");
         const char* script_env = std::getenv("ACCELBENCH_REPORT_SCRIPT");
         const std::string script =
             script_env ? script_env

@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 
 import report_plots as plots  # noqa: E402
 import report_accuracy  # noqa: E402
+import report_effects  # noqa: E402
 
 NOT_RECORDED = "not recorded"
 KINDS = (("trace", "closest hit"), ("occluded", "occlusion"))
@@ -88,6 +89,7 @@ class Report:
         self.heatmaps()
         self.crosscheck()
         report_accuracy.section(self.doc, self.data, self.plot_path)
+        report_effects.section(self.doc, self.data, self.plot_path)
         self.extra_sections()
         if self.data.problems:
             d.heading(1, "Input problems")

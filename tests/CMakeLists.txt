@@ -41,14 +41,44 @@ foreach(src IN LISTS test_sources)
 endforeach()
 
 # Floating-point traps (ACCELBENCH_FPTRAP=1|invalid|divbyzero|survey) for the hard cases and the
-# property test. Not a CTest entry yet: our kernels compute with inf/NaN on purpose (1/0 for a zero
-# direction component, 0*inf in the slab test), so a fatal trap run stops at the first
-# axis-parallel ray; `ACCELBENCH_FPTRAP=survey tests/test_hard_cases` lists every trapping site.
+# property test (issue #5). Our kernels compute with inf/NaN on purpose (1/0 for a zero direction
+# component, 0*inf in the slab test), so a fatal trap run would stop at the first axis-parallel
+# ray. The CTest entries (label fptrap) run in survey mode instead: every trapping instruction
+# completes with its IEEE result and is recorded, and at the end each site must match
+# fptrap/allowed_sites.txt (object | function | file | reason), else the run exits 3.
 foreach(name IN ITEMS test_hard_cases test_property)
   if(TARGET ${name})
     target_link_libraries(${name} PRIVATE accelbench_fptrap)
   endif()
 endforeach()
+# Not under ASan+UBSan yet: the survey works there, but with debug info the innermost frame of a
+# site is the inlined kernel (PreparedRay at core/intersect.h), which the allowlist's Release
+# entries (file unknown) do not match; adding those lines needs one full ASan survey run. The
+# plain hard-case and property entries still run under the sanitizers.
+if(NOT ACCELBENCH_SANITIZE)
+  set(fptrap_allowlist ${CMAKE_CURRENT_SOURCE_DIR}/fptrap/allowed_sites.txt)
+  foreach(name IN ITEMS test_hard_cases test_property)
+    if(TARGET ${name})
+      add_test(NAME ${name}_fptrap COMMAND ${name} --order rand --rng-seed 12345)
+      set_tests_properties(${name}_fptrap PROPERTIES LABELS fptrap TIMEOUT 1800 ENVIRONMENT
+        "ACCELBENCH_FPTRAP=survey;ACCELBENCH_FPTRAP_ALLOWLIST=${fptrap_allowlist}")
+    endif()
+  endforeach()
+  # The check can fail: the allowlist without its PreparedRay line must reject HC12 (axis-
+  # parallel rays, 1/0 in PreparedRay) with exit status 3 and name the site.
+  if(TARGET test_hard_cases)
+    file(STRINGS ${fptrap_allowlist} allow_lines)
+    list(FILTER allow_lines EXCLUDE REGEX "PreparedRay::PreparedRay")
+    list(JOIN allow_lines "\n" allow_text)
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/fptrap_selftest_allowlist.txt "${allow_text}\n")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${fptrap_allowlist})
+    add_test(NAME fptrap_allowlist_selftest COMMAND sh -c
+      "out=$(\"$0\" \"$1\" 2>&1); rc=$?; printf '%s\\n' \"$out\"; [ $rc -eq 3 ] && printf '%s' \"$out\" | grep -q '^  test_hard_cases +0x[0-9a-f]* accelbench::PreparedRay::PreparedRay'"
+      $<TARGET_FILE:test_hard_cases> "HC12 axis-aligned rays into a closed cube with a second one behind")
+    set_tests_properties(fptrap_allowlist_selftest PROPERTIES LABELS fptrap TIMEOUT 600 ENVIRONMENT
+      "ACCELBENCH_FPTRAP=survey;ACCELBENCH_FPTRAP_ALLOWLIST=${CMAKE_CURRENT_BINARY_DIR}/fptrap_selftest_allowlist.txt")
+  endif()
+endif()
 
 # The report generator (Python) and its test.
 add_subdirectory(report)

@@ -473,6 +473,73 @@ class Checks:
         if not os.path.exists(os.path.join(self.data, "results", "accuracy.json")):
             assert "not measured: no results/accuracy.json" in empty_md
 
+    def test_effects_section_equal_json(self):
+        # A small effects JSON in the format of apps/report_effects.cpp (reports/report_effects.py).
+        def render(rays, seconds):
+            return {"rays": rays, "ray_classes": {"camera": rays}, "seconds": seconds, "spp": 4,
+                    "effects": ["primary"]}
+        erows = [{"scene": "cornell-box-area", "file": "x.json", "variant": "", "effect": e,
+                  "on": render(ron, son), "off": render(roff, soff), "extra_rays": ron - roff,
+                  "ray_ratio": ron / roff, "extra_seconds": son - soff, "time_ratio": son / soff}
+                 for e, ron, roff, son, soff in (("soft-shadows", 90000, 20000, 0.75, 0.125),
+                                                 ("antialiasing", 90000, 90000, 0.75, 0.7))]
+        mrows = []
+        for accel in ("bvh", "grid"):
+            for v, infl, tests, rps in (("static", 1.0, 12.5, 2.0e6),
+                                        ("all-moving", 3.25, 40.0, 0.5e6)):
+                mrows.append({"accel": accel, "exact": True, "variant": v, "ray_class": "primary",
+                              "rays": 2048, "bound_inflation": infl, "sah_cost": None,
+                              "refs_per_prim": 1.5, "build_seconds": 0.01,
+                              "tests_per_ray": tests, "steps_per_ray": 3.0,
+                              "tests_ratio": tests / 12.5, "seconds": 2048 / rps,
+                              "rays_per_second": rps, "throughput_ratio": rps / 2.0e6})
+        data = {"quick": True,
+                "effects": {"accel": "bvh", "threads": 1, "width": 64, "height": 64,
+                            "repeat": 1, "rows": erows},
+                "motion": {"scene": {"description": "test", "primitives": 70, "variants": [],
+                                     "rays_per_class": 2048},
+                           "threads": 1, "repetitions": 3, "min_time": 0.01, "rows": mrows,
+                           "unsupported": [{"accel": "cgal", "reason": "no motion_blur"}]}}
+        base = os.path.join(self.work, "effects")
+        os.makedirs(os.path.join(base, "results"))
+        with open(os.path.join(base, "results", "effects.json"), "w") as f:
+            json.dump(data, f)
+        run_report(base)
+        md = open(os.path.join(base, "report.md")).read()
+        assert "Effect and motion-blur costs" in md
+        tables = parse_tables(md)
+        cols, rows = tables["effects"]
+        assert len(rows) == len(erows)
+        by = row_map(cols, rows, "Scene", "Effect")
+        for r in erows:
+            row = by[(r["scene"], r["effect"])]
+            for col, v in (("Rays on", r["on"]["rays"]), ("Rays off", r["off"]["rays"]),
+                           ("Extra rays", r["extra_rays"]), ("Ray ratio", r["ray_ratio"]),
+                           ("Seconds on", r["on"]["seconds"]),
+                           ("Seconds off", r["off"]["seconds"]),
+                           ("Extra seconds", r["extra_seconds"]),
+                           ("Time ratio", r["time_ratio"])):
+                same_number(row[col], v, col)
+        cols, rows = tables["motion"]
+        assert len(rows) == len(mrows)
+        by = row_map(cols, rows, "Accelerator", "Scene variant", "Ray class")
+        for r in mrows:
+            row = by[(r["accel"], r["variant"], r["ray_class"])]
+            assert row["SAH cost"] == "not measured"
+            for col, key in (("Rays", "rays"), ("Bound inflation", "bound_inflation"),
+                             ("Refs/prim", "refs_per_prim"), ("Tests/ray", "tests_per_ray"),
+                             ("Tests ratio", "tests_ratio"), ("Rays/s", "rays_per_second"),
+                             ("Throughput ratio", "throughput_ratio"), ("Seconds", "seconds")):
+                same_number(row[col], r[key], col)
+        assert "cgal: no motion_blur" in md
+        for plot in ("plots/effects-cost.png", "plots/motion-throughput.png"):
+            assert plot in md, plot
+            assert os.path.exists(os.path.join(base, plot)), plot
+        # Absent JSON: the section says so.
+        empty_md = open(os.path.join(self.out, "report.md")).read()
+        if not os.path.exists(os.path.join(self.data, "results", "effects.json")):
+            assert "not measured: no results/effects.json" in empty_md
+
     def test_missing_data_is_said(self):
         empty = os.path.join(self.work, "empty")
         os.makedirs(empty)

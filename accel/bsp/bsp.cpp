@@ -225,7 +225,14 @@ public:
         std::vector<uint32_t> ids(n);
         for (uint32_t i = 0; i < n; ++i) ids[i] = i;
         Polytope root = box_polytope(m_bounds);
-        m_root_area = polytope_area(root);
+        // A non-finite scene box (the empty scene's inverted +-inf box, a primitive reaching
+        // infinity) has no usable area: 0 makes the root a leaf and keeps it out of the SAH
+        // statistic without raising FE_INVALID in area_vector (inf - inf) or make_leaf (0 * inf,
+        // or a NaN compared with `>`). Finite boxes are unchanged (issue #5, fptrap run).
+        bool bounded = true;
+        for (int a = 0; a < 3; ++a)
+            bounded = bounded && std::isfinite(m_bounds.lo[a]) && std::isfinite(m_bounds.hi[a]);
+        m_root_area = bounded ? polytope_area(root) : 0.0;
         m_scale = std::max(1e-300, double(m_scene_abs));
         build_node(root, m_root_area, ids, 0);
         // Triangle copies for the leaf fast path, unless they would break the memory cap.

@@ -130,7 +130,13 @@ Bounds3f clip_triangle(const TriangleData& t, const Bounds3f& tri_box, const Bou
 }
 
 /// Surface area of a box in double.
+/// A box with a non-finite bound (the empty scene's inverted +-inf box, a primitive reaching
+/// infinity) has no usable area: 0, so that it becomes a leaf (`!(area > 0)`) and adds nothing
+/// to the SAH statistic, without raising FE_INVALID (0 * inf, inf / inf, or a NaN compared with
+/// `>`) on the way. Finite boxes get exactly the area they always had (issue #5, fptrap run).
 inline double box_area(const Bounds3f& b) {
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(b.lo[a]) || !std::isfinite(b.hi[a])) return 0.0;
     const double ex = double(b.hi.x) - b.lo.x, ey = double(b.hi.y) - b.lo.y,
                  ez = double(b.hi.z) - b.lo.z;
     return 2.0 * (ex * ey + ey * ez + ez * ex);

@@ -1,13 +1,18 @@
 /// Floating-point traps for the test executables (issue #5, HARD_CASES.md "run the suite once
 /// with floating-point traps on invalid operations and division by zero").
 ///
-/// Linked into every test executable but inert unless the environment asks for it:
+/// Linked into test_hard_cases and test_property, inert unless the environment asks for it:
 ///   ACCELBENCH_FPTRAP=1 (or "all")  trap FE_INVALID and FE_DIVBYZERO
 ///   ACCELBENCH_FPTRAP=invalid       trap FE_INVALID only
 ///   ACCELBENCH_FPTRAP=divbyzero     trap FE_DIVBYZERO only
 ///   ACCELBENCH_FPTRAP=survey        trap both, but report each distinct trapping instruction
 ///                                   once (with its test case and backtrace), count the rest,
 ///                                   and carry on: a map of every site in one run
+///   ACCELBENCH_FPTRAP_ALLOWLIST=FILE  with survey: every site must match a line
+///                                   "object | function | file | reason" of FILE (globs; see
+///                                   allowed_sites.txt), else the unexpected sites are listed and
+///                                   the process exits with status 3 after the run (the CTest
+///                                   entries *_fptrap, label fptrap)
 /// Traps are enabled when the Catch2 run starts, on the main thread; threads created later
 /// (TBB workers) inherit the floating-point environment, and TBB's task contexts capture it too.
 ///
@@ -32,9 +37,12 @@
 #include <cstring>
 #include <dlfcn.h>
 #include <execinfo.h>
+#include <fnmatch.h>
+#include <string>
 #include <sys/wait.h>
 #include <ucontext.h>
 #include <unistd.h>
+#include <vector>
 
 namespace {
 
@@ -168,15 +176,170 @@ void on_sigtrap(int, siginfo_t*, void* context) {
 }
 #endif
 
+/// Runs addr2line on `object` at `offset` and returns its output (innermost frame first).
+std::string addr2line(const char* object, unsigned long offset) {
+    char hex[32];
+    std::snprintf(hex, sizeof hex, "0x%lx", offset);
+    int fds[2];
+    if (pipe(fds) != 0) return "";
+    const pid_t pid = fork();
+    if (pid == 0) {
+        ::dup2(fds[1], STDOUT_FILENO);
+        ::close(fds[0]);
+        ::close(fds[1]);
+        execlp("addr2line", "addr2line", "-Cfip", "-e", object, hex, (char*)nullptr);
+        _exit(127);
+    }
+    ::close(fds[1]);
+    std::string out;
+    char buf[4096];
+    ssize_t got;
+    while ((got = ::read(fds[0], buf, sizeof buf)) > 0) out.append(buf, size_t(got));
+    ::close(fds[0]);
+    if (pid > 0) {
+        int status = 0;
+        waitpid(pid, &status, 0);
+    }
+    return out;
+}
+
+/// One line of the allowlist: "object | function | file | reason", globs (fnmatch) on the
+/// object's file name, the innermost function addr2line names and that function's source file
+/// name ("unknown" when there is no line information).
+struct AllowEntry {
+    std::string object, function, file, reason;
+    int line = 0;
+    unsigned long hits = 0;
+};
+
+std::string trim(const std::string& s) {
+    const size_t b = s.find_first_not_of(" \t\r\n");
+    if (b == std::string::npos) return "";
+    return s.substr(b, s.find_last_not_of(" \t\r\n") - b + 1);
+}
+
+std::string base_name(const std::string& path) {
+    const size_t slash = path.rfind('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+/// Reads the allowlist; a malformed line is an error (so a typo cannot silently allow nothing).
+bool read_allowlist(const char* path, std::vector<AllowEntry>& entries) {
+    FILE* f = std::fopen(path, "r");
+    if (!f) {
+        std::fprintf(stderr, "accelbench fptrap: cannot read allowlist %s\n", path);
+        return false;
+    }
+    char buf[2048];
+    int number = 0;
+    bool ok = true;
+    while (std::fgets(buf, sizeof buf, f)) {
+        ++number;
+        const std::string line = trim(buf);
+        if (line.empty() || line[0] == '#') continue;
+        std::vector<std::string> fields;
+        size_t start = 0;
+        for (int k = 0; k < 3; ++k) {
+            const size_t bar = line.find('|', start);
+            if (bar == std::string::npos) break;
+            fields.push_back(trim(line.substr(start, bar - start)));
+            start = bar + 1;
+        }
+        fields.push_back(trim(line.substr(start)));
+        if (fields.size() != 4 || fields[0].empty() || fields[1].empty() || fields[2].empty() ||
+            fields[3].empty()) {
+            std::fprintf(stderr,
+                         "accelbench fptrap: %s:%d: want 'object | function | file | reason'\n",
+                         path, number);
+            ok = false;
+            continue;
+        }
+        entries.push_back({fields[0], fields[1], fields[2], fields[3], number, 0});
+    }
+    std::fclose(f);
+    return ok;
+}
+
+bool g_failed_check = false; // survey found a site outside the allowlist (or a bad allowlist)
+
+/// Runs at exit, after Catch2's main returned: a failed check overrides a zero exit status.
+void exit_on_failed_check() {
+    if (!g_failed_check) return;
+    std::fflush(nullptr);
+    _exit(3);
+}
+
+/// The survey table; with ACCELBENCH_FPTRAP_ALLOWLIST set, also the check against it: every
+/// trapping site must match an entry, else the process exits non-zero after the run.
 void print_survey() {
     if (!g_survey) return;
+    const char* allow_path = std::getenv("ACCELBENCH_FPTRAP_ALLOWLIST");
+    std::vector<AllowEntry> entries;
+    const bool checking = allow_path && *allow_path;
+    if (checking && !read_allowlist(allow_path, entries)) g_failed_check = true;
     std::fprintf(stderr, "\naccelbench fptrap survey: %d distinct trapping instruction(s)\n",
                  g_site_count);
+    std::vector<std::string> unexpected;
     for (int n = 0; n < g_site_count; ++n) {
         const Site& site = g_sites[g_order[n]];
-        std::fprintf(stderr, "  %8lu x %s\n", site.count, describe_code(site.code));
-        resolve(site.address, false);
+        Dl_info info{};
+        std::string object = "unknown", function = "??", file = "unknown", where;
+        unsigned long offset = 0;
+        if (dladdr(site.address, &info) && info.dli_fname) {
+            object = info.dli_fname;
+            offset = (unsigned long)(uintptr_t(site.address) - uintptr_t(info.dli_fbase));
+            where = addr2line(info.dli_fname, offset);
+            const std::string first = where.substr(0, where.find('\n'));
+            const size_t at = first.rfind(" at ");
+            function = trim(at == std::string::npos ? first : first.substr(0, at));
+            if (at != std::string::npos) {
+                const std::string loc = first.substr(at + 4);
+                const std::string path = loc.substr(0, loc.rfind(':'));
+                if (path != "??" && !path.empty()) file = base_name(path);
+            }
+        }
+        const std::string object_name = base_name(object);
+        const AllowEntry* match = nullptr;
+        for (AllowEntry& e : entries) {
+            if (fnmatch(e.object.c_str(), object_name.c_str(), 0) == 0 &&
+                fnmatch(e.function.c_str(), function.c_str(), 0) == 0 &&
+                fnmatch(e.file.c_str(), file.c_str(), 0) == 0) {
+                e.hits += site.count;
+                match = &e;
+                break;
+            }
+        }
+        std::fprintf(stderr, "  %8lu x %s%s\n    %s +0x%lx: %s", site.count,
+                     describe_code(site.code),
+                     !checking ? ""
+                     : match   ? " [allowed]"
+                               : " [UNEXPECTED]",
+                     object.c_str(), offset, where.empty() ? "??\n" : where.c_str());
+        if (checking && !match) {
+            char line[64];
+            std::snprintf(line, sizeof line, " +0x%lx ", offset);
+            unexpected.push_back(object_name + line + function + " (" + file + ")  " +
+                                 describe_code(site.code));
+        }
     }
+    if (!checking) return;
+    for (const AllowEntry& e : entries)
+        if (!e.hits)
+            std::fprintf(
+                stderr, "accelbench fptrap: allowlist line %d matched nothing here: %s | %s | %s\n",
+                e.line, e.object.c_str(), e.function.c_str(), e.file.c_str());
+    if (!unexpected.empty()) {
+        g_failed_check = true;
+        std::fprintf(stderr,
+                     "\naccelbench fptrap: %zu unexpected trapping site(s), not in %s "
+                     "(fix the code, or add 'object | function | file | reason'):\n",
+                     unexpected.size(), allow_path);
+        for (const std::string& u : unexpected) std::fprintf(stderr, "  %s\n", u.c_str());
+    } else if (!g_failed_check) {
+        std::fprintf(stderr, "accelbench fptrap: all %d trapping site(s) are in %s\n", g_site_count,
+                     allow_path);
+    }
+    if (g_failed_check) std::atexit(exit_on_failed_check);
 }
 
 using SigactionFn = int (*)(int, const struct sigaction*, struct sigaction*);
@@ -227,6 +390,7 @@ public:
 
     void testRunEnded(const Catch::TestRunStats& stats) override {
         TestEventListenerBase::testRunEnded(stats);
+        if (g_traps) fedisableexcept(g_traps); // this thread's own reporting needs no traps
         print_survey();
     }
 
