@@ -142,8 +142,7 @@ double distance_tolerance(const PrimitiveSet& prims, const Ray& ray, float t) {
     return kUlps * ulp(magnitude) + kDiagonalFraction * diagonal(prims);
 }
 
-double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p,
-                             float time) {
+double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d& p, float time) {
     switch (static_kind(prims.kind(i))) {
     case PrimKind::Triangle: {
         const TriangleData t = prims.triangle_at(i, time);
@@ -176,8 +175,7 @@ double distance_to_primitive(const PrimitiveSet& prims, uint32_t i, const Vec3d&
     return kInf;
 }
 
-double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p,
-                            float time) {
+double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& p, float time) {
     switch (static_kind(prims.kind(i))) {
     case PrimKind::Triangle: {
         const TriangleData t = prims.triangle_at(i, time);
@@ -246,9 +244,11 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
                 out.classification = "tie";
             else if (near_origin(ref.t) || near_origin(other.t))
                 out.classification = "near-origin";
-            else if (other.t > ref.t && distance_to_boundary(prims, ref.prim, p_ref, ray.time) <= tol)
+            else if (other.t > ref.t &&
+                     distance_to_boundary(prims, ref.prim, p_ref, ray.time) <= tol)
                 out.classification = "edge-miss"; // leaked through an edge, hit what is behind
-            else if (other.t < ref.t && distance_to_boundary(prims, other.prim, p_other, ray.time) <= tol)
+            else if (other.t < ref.t &&
+                     distance_to_boundary(prims, other.prim, p_other, ray.time) <= tol)
                 out.classification = "edge-hit";
             else if (abs_cosine(prims, ref.prim, ray, p_ref) < kGrazingCosine ||
                      abs_cosine(prims, other.prim, ray, p_other) < kGrazingCosine)

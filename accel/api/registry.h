@@ -112,7 +112,7 @@ struct Registrar {
 #endif
 #define ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, baseline, test_only, ...)       \
     static ACCELBENCH_REGISTRAR_TYPE ACCELBENCH_CONCAT(accelbench_registrar_,                      \
-                                                     __LINE__)(::accelbench::AcceleratorEntry{     \
+                                                       __LINE__)(::accelbench::AcceleratorEntry{   \
         name, doc, std::vector<::accelbench::ParamSpec> __VA_ARGS__, caps, baseline, test_only,    \
         [](const ::accelbench::Params& p) -> std::unique_ptr<::accelbench::Accelerator> {          \
             return std::make_unique<Class>(p);                                                     \
