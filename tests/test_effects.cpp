@@ -18,18 +18,8 @@ using namespace accelbench;
 
 namespace {
 
-Material diffuse(Vec3f color, float kd = 1.0f) {
-    Material m;
-    m.color = color;
-    m.kd = kd;
-    return m;
-}
-
-/// Floor quad y=0 over [-s, s]^2 (two triangles), material `mat`.
-void add_floor(Scene& scene, float s, uint32_t mat) {
-    scene.prims.add_triangle({-s, 0, -s}, {s, 0, -s}, {s, 0, s}, mat);
-    scene.prims.add_triangle({-s, 0, -s}, {s, 0, s}, {-s, 0, s}, mat);
-}
+using test::add_floor;
+using test::diffuse;
 
 /// A w x w camera at (0, 5, 0) looking straight down at the floor (every ray hits it).
 Camera down_camera(int w) {

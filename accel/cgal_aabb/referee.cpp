@@ -49,9 +49,10 @@ Contact contact(const Ray& ray, const TriangleData& data) {
     const Point o = point(ray.origin);
     const Vector d = vector(ray.direction);
     const Point from = o + FT(double(ray.tmin)) * d; // exact: tmin*d and the sum are rational
-    if (ray.tmax == std::numeric_limits<float>::infinity()) {
-        const auto result = CGAL::intersection(K::Ray_3(from, d), tri);
-        if (!result) return c;
+    // A ray or segment meets the triangle in a point, or (lying in its plane) in a segment whose
+    // end nearer to `from` is the first contact.
+    auto take = [&](const auto& result) {
+        if (!result) return;
         c.hit = true;
         if (const Point* p = boost::get<Point>(&*result)) {
             c.nearest = *p;
@@ -63,6 +64,9 @@ Contact contact(const Ray& ray, const TriangleData& data) {
                     ? s.source()
                     : s.target();
         }
+    };
+    if (ray.tmax == std::numeric_limits<float>::infinity()) {
+        take(CGAL::intersection(K::Ray_3(from, d), tri));
     } else {
         const Point to = o + FT(double(ray.tmax)) * d;
         if (from == to) {
@@ -70,24 +74,12 @@ Contact contact(const Ray& ray, const TriangleData& data) {
             c.hit = true;
             c.nearest = from;
         } else {
-            const auto result = CGAL::intersection(Segment(from, to), tri);
-            if (!result) return c;
-            c.hit = true;
-            if (const Point* p = boost::get<Point>(&*result)) {
-                c.nearest = *p;
-            } else {
-                const Segment& s = boost::get<Segment>(*result);
-                c.in_plane = true;
-                c.nearest =
-                    CGAL::compare_distance_to_point(from, s.source(), s.target()) != CGAL::LARGER
-                        ? s.source()
-                        : s.target();
-            }
+            take(CGAL::intersection(Segment(from, to), tri));
         }
     }
     // A segment in the plane meets a convex triangle first on its boundary, unless it starts
     // inside; either way it is a grazing contact that the tie classification must accept.
-    c.on_boundary = c.in_plane || on_boundary(tri, c.nearest);
+    c.on_boundary = c.hit && (c.in_plane || on_boundary(tri, c.nearest));
     return c;
 }
 

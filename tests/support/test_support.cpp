@@ -41,4 +41,16 @@ std::string write_temp_file(const std::string& text, const std::string& suffix) 
     return path.string();
 }
 
+Material diffuse(Vec3f color, float kd) {
+    Material m;
+    m.color = color;
+    m.kd = kd;
+    return m;
+}
+
+void add_floor(Scene& scene, float s, uint32_t mat) {
+    scene.prims.add_triangle({-s, 0, -s}, {s, 0, -s}, {s, 0, s}, mat);
+    scene.prims.add_triangle({-s, 0, -s}, {s, 0, s}, {-s, 0, s}, mat);
+}
+
 } // namespace accelbench::test

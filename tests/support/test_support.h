@@ -2,6 +2,7 @@
 /// Shared helpers for the tests: running the CLI, hex-float printing, sizing heavy cases.
 #include "accel/api/registry.h"
 #include "core/primitive_set.h"
+#include "core/scene.h"
 #include "tests/conformance/conformance.h"
 
 #include <string>
@@ -31,5 +32,10 @@ CommandResult run_cli(const std::string& args);
 std::string data_path(const std::string& relative);
 /// Write `text` to a fresh temporary file with the given suffix and return its path.
 std::string write_temp_file(const std::string& text, const std::string& suffix);
+
+/// A diffuse material of `color` with diffuse weight `kd`, everything else at its default.
+Material diffuse(Vec3f color, float kd = 1.0f);
+/// Floor quad y=0 over [-s, s]^2 (two triangles), material `mat`.
+void add_floor(Scene& scene, float s, uint32_t mat);
 
 } // namespace accelbench::test
