@@ -1,4 +1,5 @@
 /// list, info, render, trace, spd.
+#include "accel/api/plugin.h"
 #include "apps/app.h"
 #include "apps/commands.h"
 #include "core/errors.h"
@@ -53,6 +54,9 @@ Runner add_list_command(CLI::App& app) {
                 out.push_back({{"name", e->name},
                                {"description", e->doc},
                                {"baseline", e->baseline},
+                               // Path of the plugin that registered it; null when built in.
+                               {"plugin", plugin_of(e->name).empty() ? json(nullptr)
+                                                                     : json(plugin_of(e->name))},
                                {"capabilities", capability_names(e->capabilities)},
                                {"parameters", params}});
             }
@@ -63,7 +67,9 @@ Runner add_list_command(CLI::App& app) {
             std::string caps;
             for (const auto& c : capability_names(e->capabilities))
                 caps += (caps.empty() ? "" : ", ") + c;
-            std::cout << e->name << (e->baseline ? "  (baseline)" : "") << "\n    " << e->doc
+            const std::string plugin = plugin_of(e->name);
+            std::cout << e->name << (e->baseline ? "  (baseline)" : "")
+                      << (plugin.empty() ? "" : "  (plugin " + plugin + ")") << "\n    " << e->doc
                       << "\n    capabilities: " << caps << "\n";
             for (const auto& p : e->params)
                 std::cout << "    " << p.key << "=" << p.default_value << "  " << p.meaning << "\n";

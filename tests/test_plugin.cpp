@@ -94,7 +94,11 @@ TEST_CASE("plugin: list shows the plugin, with --plugin before or after the subc
         CHECK(r.exit_code == 0);
         CHECK(contains(r.output, "lbvh"));
         CHECK(contains(r.output, "leaf_size"));
+        CHECK(contains(r.output, "lbvh  (plugin " + setup().lbvh + ")")); // says where it is from
     }
+    const CommandResult json_list = run_installed("list --json --plugin " + quote(setup().lbvh));
+    CHECK(contains(json_list.output, "\"plugin\": \"" + setup().lbvh + "\""));
+    CHECK(contains(json_list.output, "\"plugin\": null")); // the built-in ones
     const CommandResult without = run_installed("list");
     CHECK(without.exit_code == 0);
     CHECK_FALSE(contains(without.output, "lbvh"));
