@@ -211,7 +211,7 @@ private:
 ACCELBENCH_REGISTER_ACCELERATOR(LbvhAccel, "lbvh",
                                 "linear BVH: Morton-code order, split at the highest differing "
                                 "bit (Lauterbach 2009); an example plugin",
-                                kCapTriangles | kCapSpheres | kCapCones,
+                                kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
                                 {{"leaf_size", "4", "max primitives per leaf (1..64)"}});
 
 } // namespace lbvh
