@@ -73,7 +73,9 @@ uint32_t PrimitiveSet::add_triangle(const Vec3f& v0, const Vec3f& v1, const Vec3
 }
 
 uint32_t PrimitiveSet::add_sphere(const Vec3f& center, float radius, uint32_t material) {
-    const Bounds3f b = sphere_box(center, radius);
+    // The kernels use radius^2, so a negative radius is the sphere of radius |r|: bound that
+    // (a box from a negative radius would be inverted and every accelerator would miss it).
+    const Bounds3f b = sphere_box(center, std::fabs(radius));
     m_spheres.push_back({center, radius});
     return push(PrimKind::Sphere, uint32_t(m_spheres.size() - 1), b, material);
 }

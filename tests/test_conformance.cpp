@@ -18,6 +18,10 @@ TEST_CASE("conformance: one triangle") {
     run_in_catch("conformance: one triangle");
 }
 
+TEST_CASE("conformance: a negative sphere radius is the sphere of radius |r|") {
+    run_in_catch("conformance: a negative sphere radius is the sphere of radius |r|");
+}
+
 TEST_CASE("conformance: random triangle soup against linear") {
     run_in_catch("conformance: random triangle soup against linear");
 }

@@ -82,6 +82,27 @@ ACCELBENCH_CASE("conformance", "conformance: one triangle") {
     });
 }
 
+ACCELBENCH_CASE("conformance",
+                "conformance: a negative sphere radius is the sphere of radius |r|") {
+    // The kernels use r^2, so through the API (the loaders reject negative radii) a sphere of
+    // radius -1 is the unit sphere; its bounds must say so, or a hierarchy would miss it.
+    PrimitiveSet prims;
+    prims.add_sphere({0, 0, 0}, -1.0f, 0);
+    prims.add_triangle({3, -1, 0}, {5, -1, 0}, {4, 1, 0}, 0);
+    CHECK(prims.bounds(0).lo.x <= -1.0f);
+    CHECK(prims.bounds(0).hi.x >= 1.0f);
+    std::vector<Ray> rays = random_rays_for(prims, 500, 13);
+    rays.push_back(make_ray({0, 0, 5}, {0, 0, -1}));
+    require_conformance(prims, rays, 13);
+    for_each_accelerator(prims, [&](const std::string&, const Accelerator& accel) {
+        Ray r = make_ray({0, 0, 5}, {0, 0, -1});
+        Hit hit;
+        REQUIRE(accel.intersect(r, hit, nullptr));
+        CHECK(hit.prim == 0);
+        CHECK(hit.t == 4.0f);
+    });
+}
+
 ACCELBENCH_CASE("conformance", "conformance: random triangle soup against linear") {
     for (uint64_t seed : {1u, 2u, 3u}) {
         const PrimitiveSet prims = random_soup(scaled(400), seed);
