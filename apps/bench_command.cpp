@@ -3,6 +3,7 @@
 #include "apps/commands.h"
 #include "bench/matrix.h"
 
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -30,6 +31,28 @@ Runner add_bench_command(CLI::App& app) {
                     "Rays per class (the first ones) counted for traversal steps and tests")
         ->capture_default_str()
         ->check(CLI::Range(size_t(1), size_t(1) << 28));
+    cmd->add_option(
+           "--work-budget", cfg->work_budget,
+           "Work (traversal steps + 3 x intersection tests) per ray class for the pre-check and "
+           "for the work counters of one pair; a pair whose rays cost more (measured "
+           "on a pilot of the first 16 rays per class) is checked and counted on fewer "
+           "rays (at least 64) and timed in smaller batches, recorded in the pair's "
+           "\"caps\" (0: never cap)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 1e18));
+    cmd->add_option("--heatmaps", cfg->heatmap_dir,
+                    "Also write per-pixel traversal-step and intersection-test maps of the "
+                    "camera's primary rays to this directory (SCENE--ACCEL--steps.npy, "
+                    "--tests.npy), from the build every other stage uses");
+    cmd->add_option("--heatmap-size", cfg->heatmap_size, "Longest side of the heatmaps, pixels")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 4096));
+    cmd->add_option(
+           "--heatmap-budget", cfg->heatmap_budget,
+           "Work (steps + 3 x tests, from the pilot) one heatmap may cost; a pair above it "
+           "gets no heatmap, and its \"heatmap\" says why (0: no limit)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 1e18));
     cmd->add_option("--seed", cfg->seed, "Seed of the ray generators")->capture_default_str();
     cmd->add_option("--threads", cfg->threads,
                     "Threads per traced batch (default 1: per-core figures)")
@@ -45,10 +68,14 @@ Runner add_bench_command(CLI::App& app) {
                     "Run only shard K of N (K/N, 1 <= K <= N): scene i of the list goes to "
                     "shard (i mod N) + 1, with all its accelerators; combine the shards' "
                     "results with `accelbench merge`");
-    cmd->footer("Each (scene, accelerator) pair is cross-checked on --check-count rays per class "
-                "first; a pair whose hits differ gets no timing, only its failure. Exit code 1 "
-                "if any pair failed.");
+    cmd->footer("Each (scene, accelerator) pair is built once; that build serves the pre-check, "
+                "the work counters, the heatmaps and the trace benchmarks, and when it alone "
+                "outlasts --min-time it is also the build benchmark's one timed build (the "
+                "pair's \"build_timed_once\"). Each pair is cross-checked on --check-count rays "
+                "per class first (fewer if capped by --work-budget); a pair whose hits differ "
+                "gets no timing, only its failure. Exit code 1 if any pair failed.");
     return [cfg, out, rays, shard] {
+        if (!cfg->heatmap_dir.empty()) std::filesystem::create_directories(cfg->heatmap_dir);
         if (!shard->empty()) {
             const Shard s = parse_shard(*shard);
             cfg->shard_index = s.index;

@@ -19,7 +19,9 @@ struct CrosscheckArgs {
     std::vector<std::string> scenes;
     std::string accels = "all";
     std::string rays = "primary,shadow,secondary,random,edges";
-    std::string reference = "linear";
+    std::string reference = "auto"; ///< "auto" (see docs/crosscheck.md) or a spec
+    /// Rays per class traced by the O(N)-per-ray accelerators: "auto", "all" or a number.
+    std::string max_linear_rays = "auto";
     std::string json_out;
     std::string failure_dir = "crosscheck-failures";
     size_t count = 4096;

@@ -12,12 +12,16 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <charconv>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -38,12 +42,45 @@ std::vector<std::string> split(const std::string& s, char sep) {
     return out;
 }
 
-/// Trace every ray (closest hit and occlusion) in parallel; records are stored by ray index,
-/// so the result does not depend on thread count or order.
-std::vector<HitRecord> trace_all(const Accelerator& accel, const std::vector<Ray>& rays,
-                                 int threads, bool shuffle, uint64_t seed) {
-    std::vector<HitRecord> records(rays.size());
-    std::vector<size_t> order(rays.size());
+/// Accelerators that test every primitive (or every primitive's bounding volume) for every
+/// ray: O(N) per ray, so they trace a capped sample of each class (--max-linear-rays).
+bool linear_cost(const std::string& name) {
+    return name == "linear" || name == "bounding-volumes";
+}
+
+/// Primitive tests per class the `auto` cap allows an O(N) accelerator: about 1 s of one core
+/// for linear's closest hit plus occluded (~20 ns per triangle test here).
+constexpr double kLinearBudget = 33554432.0; // 2^25
+/// The `auto` cap never samples fewer rays per class than this.
+constexpr size_t kMinLinearRays = 256;
+
+/// Rays per class an O(N) accelerator traces: "all", "auto" (kLinearBudget / primitives, at
+/// least kMinLinearRays) or a positive number.
+size_t linear_ray_cap(const std::string& arg, size_t prims) {
+    if (arg == "all") return std::numeric_limits<size_t>::max();
+    if (arg == "auto")
+        return std::max(kMinLinearRays, size_t(kLinearBudget / double(std::max<size_t>(prims, 1))));
+    size_t n = 0;
+    const auto [end, ec] = std::from_chars(arg.data(), arg.data() + arg.size(), n);
+    if (ec != std::errc() || end != arg.data() + arg.size() || n == 0)
+        throw UsageError("--max-linear-rays: expected auto, all or a positive number, got '" + arg +
+                         "'");
+    return n;
+}
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Trace the first `n` rays (closest hit and occlusion) in parallel in the caller's task arena;
+/// records are stored by ray index, so the result does not depend on thread count or order.
+std::vector<HitRecord> trace_all(const Accelerator& accel, const std::vector<Ray>& rays, size_t n,
+                                 bool shuffle, uint64_t seed) {
+    n = std::min(n, rays.size());
+    std::vector<HitRecord> records(n);
+    std::vector<size_t> order(n);
     std::iota(order.begin(), order.end(), size_t(0));
     if (shuffle) {
         for (size_t i = order.size(); i > 1; --i) {
@@ -51,15 +88,12 @@ std::vector<HitRecord> trace_all(const Accelerator& accel, const std::vector<Ray
             std::swap(order[i - 1], order[j]);
         }
     }
-    tbb::task_arena arena(threads > 0 ? threads : tbb::this_task_arena::max_concurrency());
-    arena.execute([&] {
-        tbb::parallel_for(size_t(0), rays.size(), [&](size_t k) {
-            const size_t i = order[k];
-            Ray r = rays[i];
-            HitRecord& rec = records[i];
-            accel.intersect(r, rec.hit, nullptr);
-            rec.occluded = accel.occluded(rays[i], nullptr);
-        });
+    tbb::parallel_for(size_t(0), n, [&](size_t k) {
+        const size_t i = order[k];
+        Ray r = rays[i];
+        HitRecord& rec = records[i];
+        accel.intersect(r, rec.hit, nullptr);
+        rec.occluded = accel.occluded(rays[i], nullptr);
     });
     return records;
 }
@@ -101,79 +135,109 @@ std::string hex_ray(const Ray& r) {
 } // namespace
 
 json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
+    const Clock::time_point t_run = Clock::now();
+    const std::clock_t cpu_run = std::clock();
     const std::vector<std::string> classes = split(args.rays, ',');
     if (classes.empty()) throw UsageError("--rays names no ray class");
     const std::vector<std::string> specs = Registry::instance().expand(args.accels);
-    Registry::instance().create(args.reference); // validate before any work
+    if (args.reference != "auto") Registry::instance().create(args.reference); // validate early
+    linear_ray_cap(args.max_linear_rays, 1);                                   // likewise
     json out;
     out["provenance"] = provenance();
     out["reference"] = args.reference;
+    out["max_linear_rays"] = args.max_linear_rays;
     out["seed"] = args.seed;
     out["count"] = args.count;
     out["threads"] = args.threads;
     out["shuffle"] = args.shuffle;
     out["scenes"] = json::array();
     bool failed = false;
-    for (const std::string& scene_arg : args.scenes) {
-        const Scene scene = load_scene(scene_arg);
-        for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
-        const AcceleratorInstance ref = build_accelerator(args.reference, scene.prims);
-        const std::vector<RaySet> sets =
-            make_ray_sets(scene, *ref.accel, classes, args.count, args.seed);
-        std::vector<std::vector<HitRecord>> ref_records;
-        for (const RaySet& s : sets)
-            ref_records.push_back(
-                trace_all(*ref.accel, s.rays, args.threads, args.shuffle, args.seed));
-        log << "scene " << scene.source << "  (" << scene.prims.size() << " primitives, reference "
-            << ref.spec << ")\n";
-        log << std::left << std::setw(22) << "  accelerator" << std::setw(11) << "class"
-            << std::right << std::setw(9) << "rays" << std::setw(11) << "identical" << std::setw(11)
-            << "classified" << std::setw(8) << "failed"
-            << "  notes\n";
-        json jscene;
-        jscene["scene"] = scene.source;
-        jscene["primitives"] = scene.prims.size();
-        jscene["reference"] = ref.spec;
-        json classes_json = json::object();
-        for (size_t k = 0; k < sets.size(); ++k) {
-            classes_json[sets[k].name] = {{"rays", sets[k].rays.size()},
-                                          {"note", sets[k].note},
-                                          {"reference_hash", records_hash(ref_records[k])}};
-        }
-        jscene["ray_classes"] = classes_json;
-        jscene["results"] = json::array();
-        for (const std::string& spec : specs) {
-            const std::string name = spec.substr(0, spec.find(':'));
-            const AcceleratorEntry* entry = Registry::instance().find(name);
-            const uint32_t missing = required_capabilities(scene.prims) & ~entry->capabilities;
-            if (missing) {
-                std::string caps;
-                for (const auto& c : capability_names(missing))
-                    caps += (caps.empty() ? "" : ",") + c;
-                log << "  " << std::left << std::setw(20) << name << "skipped: does not support "
-                    << caps << "\n";
-                jscene["results"].push_back(
-                    {{"accel", name}, {"skipped", "does not support " + caps}});
-                continue;
+    size_t total_rays = 0, total_traces = 0;
+    tbb::task_arena arena(args.threads > 0 ? args.threads
+                                           : tbb::this_task_arena::max_concurrency());
+    arena.execute([&] {
+        for (const std::string& scene_arg : args.scenes) {
+            Clock::time_point t0 = Clock::now();
+            const Scene scene = load_scene(scene_arg);
+            const double load_s = seconds_since(t0);
+            for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
+            const size_t cap = linear_ray_cap(args.max_linear_rays, scene.prims.size());
+            // auto: `linear` while it can trace every ray within the cap, else the fast `bvh`,
+            // itself checked bit for bit against `linear` on the capped sample below.
+            std::string ref_arg = args.reference;
+            if (ref_arg == "auto")
+                ref_arg = args.count > cap && Registry::instance().find("bvh") ? "bvh" : "linear";
+            t0 = Clock::now();
+            const AcceleratorInstance ref = build_accelerator(ref_arg, scene.prims);
+            const double ref_build_s = seconds_since(t0);
+            const bool ref_is_linear = ref.entry->name == "linear";
+            t0 = Clock::now();
+            const std::vector<RaySet> sets =
+                make_ray_sets(scene, *ref.accel, classes, args.count, args.seed);
+            const double rays_s = seconds_since(t0);
+            t0 = Clock::now();
+            std::vector<std::vector<HitRecord>> ref_records;
+            size_t scene_rays = 0;
+            for (const RaySet& s : sets) {
+                ref_records.push_back(
+                    trace_all(*ref.accel, s.rays, s.rays.size(), args.shuffle, args.seed));
+                scene_rays += s.rays.size();
             }
-            AcceleratorInstance inst = Registry::instance().create(spec);
-            inst.accel->build(scene.prims);
-            const bool exact = inst.accel->exact();
-            // The reference itself (e.g. `linear` in `--accels all`) is not traced twice: its
-            // records are those already made (linear is the slowest tracer on large scenes).
-            const bool is_reference = inst.spec == ref.spec;
+            const double ref_trace_s = seconds_since(t0);
+            total_rays += scene_rays;
+            total_traces += scene_rays;
+            log << "scene " << scene.source << "  (" << scene.prims.size()
+                << " primitives, reference " << ref.spec << ")\n";
+            log << std::fixed << std::setprecision(2) << "  load " << load_s
+                << " s, reference build " << ref_build_s << " s, rays " << rays_s
+                << " s, reference trace " << ref_trace_s << " s for " << scene_rays << " rays";
+            log.unsetf(std::ios::floatfield);
+            if (!ref_is_linear)
+                log << "\n  reference " << ref.spec
+                    << " is checked bit for bit against linear on the "
+                    << "first " << cap << " rays of each class";
+            log << "\n";
+            log << std::left << std::setw(22) << "  accelerator" << std::setw(11) << "class"
+                << std::right << std::setw(9) << "rays" << std::setw(11) << "identical"
+                << std::setw(11) << "classified" << std::setw(8) << "failed"
+                << "  notes\n";
+            json jscene;
+            jscene["scene"] = scene.source;
+            jscene["primitives"] = scene.prims.size();
+            jscene["reference"] = ref.spec;
+            jscene["max_linear_rays"] =
+                cap == std::numeric_limits<size_t>::max() ? json("all") : json(cap);
+            jscene["seconds"] = {{"load", load_s},
+                                 {"reference_build", ref_build_s},
+                                 {"rays", rays_s},
+                                 {"reference_trace", ref_trace_s}};
+            json classes_json = json::object();
             for (size_t k = 0; k < sets.size(); ++k) {
+                classes_json[sets[k].name] = {{"rays", sets[k].rays.size()},
+                                              {"note", sets[k].note},
+                                              {"reference_hash", records_hash(ref_records[k])}};
+            }
+            jscene["ray_classes"] = classes_json;
+            jscene["results"] = json::array();
+            jscene["accelerators"] = json::object();
+
+            // Compare one accelerator's records for class k (the first recs.size() rays) with the
+            // reference's: one table row, one JSON result, failing rays written to a ray file.
+            auto judge = [&](const std::string& name, const std::string& spec, bool exact, size_t k,
+                             const std::vector<HitRecord>& recs, double trace_s,
+                             const std::string& role) {
                 const RaySet& set = sets[k];
-                const std::vector<HitRecord> recs =
-                    is_reference
-                        ? ref_records[k]
-                        : trace_all(*inst.accel, set.rays, args.threads, args.shuffle, args.seed);
+                const size_t n = recs.size();
+                std::vector<Comparison> verdicts(n);
+                tbb::parallel_for(size_t(0), n, [&](size_t i) {
+                    verdicts[i] = compare_records(scene.prims, set.rays[i], ref_records[k][i],
+                                                  recs[i], exact);
+                });
                 size_t identical_count = 0, classified = 0, failures = 0;
                 std::map<std::string, size_t> kinds, failure_kinds;
                 std::vector<size_t> failing;
-                for (size_t i = 0; i < set.rays.size(); ++i) {
-                    const Comparison c = compare_records(scene.prims, set.rays[i],
-                                                         ref_records[k][i], recs[i], exact);
+                for (size_t i = 0; i < n; ++i) {
+                    const Comparison& c = verdicts[i];
                     if (c.verdict == Comparison::Identical) {
                         ++identical_count;
                     } else if (c.verdict == Comparison::Classified) {
@@ -186,24 +250,32 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                     }
                 }
                 std::string notes = set.note;
-                for (const auto& [kind, n] : kinds)
-                    notes += (notes.empty() ? "" : ", ") + kind + " " + std::to_string(n);
-                for (const auto& [kind, n] : failure_kinds)
-                    notes += (notes.empty() ? "" : ", ") + std::string("FAIL ") + kind + " " +
-                             std::to_string(n);
+                auto add_note = [&](const std::string& s) {
+                    notes += (notes.empty() ? "" : ", ") + s;
+                };
+                if (!role.empty()) add_note(role);
+                if (n < set.rays.size())
+                    add_note("first " + std::to_string(n) + " of " +
+                             std::to_string(set.rays.size()) + " (O(N) cap)");
+                for (const auto& [kind, c] : kinds) add_note(kind + " " + std::to_string(c));
+                for (const auto& [kind, c] : failure_kinds)
+                    add_note("FAIL " + kind + " " + std::to_string(c));
                 log << "  " << std::left << std::setw(20) << name << std::setw(11) << set.name
-                    << std::right << std::setw(9) << set.rays.size() << std::setw(11)
-                    << identical_count << std::setw(11) << classified << std::setw(8) << failures
-                    << "  " << notes << "\n";
-                json r = {{"accel", inst.spec},
+                    << std::right << std::setw(9) << n << std::setw(11) << identical_count
+                    << std::setw(11) << classified << std::setw(8) << failures << "  " << notes
+                    << "\n";
+                json r = {{"accel", spec},
                           {"exact", exact},
                           {"class", set.name},
-                          {"rays", set.rays.size()},
+                          {"rays", n},
+                          {"class_rays", set.rays.size()},
                           {"identical", identical_count},
                           {"classified", kinds},
                           {"failed", failures},
                           {"failures", failure_kinds},
+                          {"trace_seconds", trace_s},
                           {"records_hash", records_hash(recs)}};
+                if (!role.empty()) r["role"] = role;
                 if (failures) {
                     failed = true;
                     std::filesystem::create_directories(args.failure_dir);
@@ -218,12 +290,12 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                     const std::string repro =
                         "accelbench trace " + scene_arg + " --rays " + file + " --accel " + spec;
                     log << "    " << failing.size() << " failing rays written to " << file
-                        << "\n    reproduce: " << repro << "\n";
+                        << "\n    reproduce: " << repro << " (reference: --accel " << ref.spec
+                        << ")\n";
                     json examples = json::array();
-                    for (size_t n = 0; n < std::min(args.show, failing.size()); ++n) {
-                        const size_t i = failing[n];
-                        const Comparison c = compare_records(scene.prims, set.rays[i],
-                                                             ref_records[k][i], recs[i], exact);
+                    for (size_t m = 0; m < std::min(args.show, failing.size()); ++m) {
+                        const size_t i = failing[m];
+                        const Comparison& c = verdicts[i];
                         log << "    ray " << i << ": " << hex_ray(set.rays[i]) << "\n      "
                             << c.kind << ": " << c.detail << "\n";
                         examples.push_back({{"ray_index", i},
@@ -236,12 +308,97 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                     r["examples"] = examples;
                 }
                 jscene["results"].push_back(r);
+            };
+            // Trace every class with `inst` (at most `limit` rays each), judge it, log the timing.
+            auto check = [&](const AcceleratorInstance& inst, size_t limit, double build_s,
+                             const std::string& role) {
+                const std::string name = inst.entry->name;
+                const bool exact = inst.accel->exact();
+                const bool is_reference = inst.spec == ref.spec;
+                double trace_total = 0.0;
+                size_t traced = 0;
+                for (size_t k = 0; k < sets.size(); ++k) {
+                    const Clock::time_point t = Clock::now();
+                    // The reference is not traced twice: its records are those already made.
+                    const std::vector<HitRecord> recs =
+                        is_reference
+                            ? ref_records[k]
+                            : trace_all(*inst.accel, sets[k].rays, limit, args.shuffle, args.seed);
+                    const double trace_s = is_reference ? 0.0 : seconds_since(t);
+                    trace_total += trace_s;
+                    if (!is_reference) traced += recs.size();
+                    judge(name, inst.spec, exact, k, recs, trace_s, role);
+                }
+                total_traces += traced;
+                jscene["accelerators"][inst.spec] = {
+                    {"build_seconds", build_s}, {"trace_seconds", trace_total}, {"rays", traced}};
+                std::ostringstream line;
+                line << std::fixed << std::setprecision(2) << "    " << name << ": build "
+                     << build_s << " s";
+                if (is_reference)
+                    line << ", the reference (records reused)";
+                else
+                    line << ", traced " << traced << " rays in " << trace_total << " s ("
+                         << std::setprecision(0) << (trace_total > 0 ? traced / trace_total : 0.0)
+                         << " rays/s, closest hit + occluded)";
+                log << line.str() << "\n";
+            };
+
+            // A fast reference is first checked bit for bit against linear on the capped sample;
+            // linear's own row (if asked for) is this check.
+            std::string checked_linear_spec;
+            if (!ref_is_linear) {
+                t0 = Clock::now();
+                const AcceleratorInstance lin = build_accelerator("linear", scene.prims);
+                check(lin, cap, seconds_since(t0), "reference check");
+                checked_linear_spec = lin.spec;
             }
+            for (const std::string& spec : specs) {
+                const std::string name = spec.substr(0, spec.find(':'));
+                const AcceleratorEntry* entry = Registry::instance().find(name);
+                const uint32_t missing = required_capabilities(scene.prims) & ~entry->capabilities;
+                if (missing) {
+                    std::string caps;
+                    for (const auto& c : capability_names(missing))
+                        caps += (caps.empty() ? "" : ",") + c;
+                    log << "  " << std::left << std::setw(20) << name
+                        << "skipped: does not support " << caps << "\n";
+                    jscene["results"].push_back(
+                        {{"accel", name}, {"skipped", "does not support " + caps}});
+                    continue;
+                }
+                AcceleratorInstance inst = Registry::instance().create(spec);
+                if (inst.spec == checked_linear_spec) continue; // done above
+                if (inst.spec == ref.spec) {                    // built once: reuse the reference
+                    check(ref, std::numeric_limits<size_t>::max(), ref_build_s, "");
+                    continue;
+                }
+                t0 = Clock::now();
+                inst.accel->build(scene.prims);
+                const double build_s = seconds_since(t0);
+                check(inst, linear_cost(name) ? cap : std::numeric_limits<size_t>::max(), build_s,
+                      "");
+            }
+            out["scenes"].push_back(jscene);
         }
-        out["scenes"].push_back(jscene);
-    }
+    });
+    const double total_s = seconds_since(t_run);
+    // CPU seconds of all threads: on a shared machine wall time alone says little.
+    const double cpu_s = double(std::clock() - cpu_run) / CLOCKS_PER_SEC;
     out["failed"] = failed;
+    out["totals"] = {{"rays", total_rays},
+                     {"traces", total_traces},
+                     {"seconds", total_s},
+                     {"cpu_seconds", cpu_s},
+                     {"rays_per_second", total_s > 0 ? double(total_rays) / total_s : 0.0}};
     if (!args.json_out.empty()) write_json(args.json_out, out);
+    std::ostringstream summary;
+    summary << std::fixed << std::setprecision(1) << "crosscheck: " << total_rays << " rays ("
+            << total_traces << " accelerator traces, closest hit + occluded) over "
+            << args.scenes.size() << " scene(s) in " << total_s << " s (" << cpu_s
+            << " s CPU): " << std::setprecision(0)
+            << (total_s > 0 ? double(total_rays) / total_s : 0.0) << " rays/s\n";
+    log << summary.str();
     log << (failed ? "crosscheck: FAILED\n" : "crosscheck: all accelerators agree\n");
     return out;
 }
@@ -262,7 +419,15 @@ Runner add_crosscheck_command(CLI::App& app) {
     cmd->add_option("--seed", a->seed, "Seed of the ray generators")->capture_default_str();
     cmd->add_option("--threads", a->threads, "Threads (default: all)")->check(CLI::Range(1, 1024));
     cmd->add_option("--reference", a->reference,
-                    "Reference accelerator our own are compared with bit for bit")
+                    "Reference every accelerator is compared with (ours bit for bit). auto: "
+                    "linear when --count is within the O(N) cap, else bvh, which is then "
+                    "itself checked bit for bit against linear on the capped sample "
+                    "(docs/crosscheck.md says what that proves)")
+        ->capture_default_str();
+    cmd->add_option("--max-linear-rays", a->max_linear_rays,
+                    "Rays per class traced by the O(N)-per-ray accelerators (linear, "
+                    "bounding-volumes; not when one is the reference): the first N of each "
+                    "class. auto: 2^25 / primitives, at least 256; all: no cap")
         ->capture_default_str();
     cmd->add_flag("--shuffle", a->shuffle,
                   "Trace rays in a shuffled order (records must not change)");
@@ -271,8 +436,13 @@ Runner add_crosscheck_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--show", a->show, "Failing rays printed per accelerator and class")
         ->capture_default_str();
-    cmd->footer("Exit code 1 when any of our accelerators differs from the reference or a "
-                "baseline difference cannot be classified; 2 on bad input.");
+    cmd->footer("Every accelerator is built once per scene and traces its rays in parallel "
+                "(records do not depend on --threads or --shuffle). Rows of a capped O(N) "
+                "accelerator say 'first N of M'; the table and the JSON give each scene's "
+                "reference and cap, and per accelerator the build and trace seconds.\n"
+                "Exit code 1 when any of our accelerators (or a fast reference on the linear "
+                "sample) differs from the reference or a baseline difference cannot be "
+                "classified; 2 on bad input.");
     return [a] {
         const json out = run_crosscheck(*a, std::cout);
         return out.at("failed").get<bool>() ? kExitCheckFailed : kExitOk;

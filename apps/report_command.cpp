@@ -11,11 +11,15 @@
 #include "integrators/whitted.h"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <sys/resource.h>
 
 #ifndef ACCELBENCH_SOURCE_DIR
 #define ACCELBENCH_SOURCE_DIR "."
@@ -80,22 +84,75 @@ std::string find_python() {
                      "/usr/bin/python3, python3); run cmake/install-deps.sh");
 }
 
+/// Progress over the whole report with an ETA. Each stage has a weight, its estimated cost
+/// (seconds on an idle machine of this kind, from the cost model in stage_weights()); the ETA
+/// is the remaining weight times the measured seconds per unit of weight of the stages run so
+/// far (stages resumed from files cost nothing and do not count). Stage times are kept for
+/// DIR/results/timings.json.
+/// CPU seconds used so far by this process (all threads) and its waited-for children.
+double cpu_seconds() {
+    rusage self{}, children{};
+    getrusage(RUSAGE_SELF, &self);
+    getrusage(RUSAGE_CHILDREN, &children);
+    auto secs = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+    return secs(self.ru_utime) + secs(self.ru_stime) + secs(children.ru_utime) +
+           secs(children.ru_stime);
+}
+
 class Eta {
 public:
-    explicit Eta(size_t total) : m_total(total), m_start(std::chrono::steady_clock::now()) {}
-    void step(const std::string& what) {
+    explicit Eta(std::vector<double> weights)
+        : m_weights(std::move(weights)), m_start(std::chrono::steady_clock::now()), m_last(m_start),
+          m_last_cpu(cpu_seconds()) {}
+    /// Stage `m_done` finished; `ran` false if it was resumed from files already written.
+    void step(const std::string& what, bool ran = true) {
+        const auto now = std::chrono::steady_clock::now();
+        const double took = std::chrono::duration<double>(now - m_last).count();
+        const double cpu = cpu_seconds();
+        const double took_cpu = cpu - m_last_cpu;
+        m_last = now;
+        m_last_cpu = cpu;
+        const double w = m_done < m_weights.size() ? m_weights[m_done] : 0.0;
         ++m_done;
-        const double elapsed =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
-        const double frac = double(m_done) / double(std::max<size_t>(1, m_total));
-        std::cerr << "[report " << m_done << "/" << m_total << ", " << int(elapsed) << " s, ETA "
-                  << int(frac > 0 ? elapsed / frac - elapsed : 0.0) << " s] " << what << "\n";
+        if (ran) {
+            m_ran_weight += w;
+            m_ran_seconds += took;
+        }
+        double left = 0;
+        for (size_t i = m_done; i < m_weights.size(); ++i) left += m_weights[i];
+        // Before anything has run, the model's own seconds are the best guess.
+        const double rate = m_ran_weight > 0 ? m_ran_seconds / m_ran_weight : 1.0;
+        const double elapsed = std::chrono::duration<double>(now - m_start).count();
+        std::cerr << "[report " << m_done << "/" << m_weights.size() << ", " << int(elapsed)
+                  << " s, ETA " << int(left * rate) << " s] " << what << " (" << int(took)
+                  << " s)\n";
+        m_log.push_back({{"stage", what},
+                         {"seconds", took},
+                         {"cpu_seconds", took_cpu},
+                         {"resumed", !ran},
+                         {"estimate", w}});
     }
+    const json& log() const { return m_log; }
 
 private:
-    size_t m_total, m_done = 0;
-    std::chrono::steady_clock::time_point m_start;
+    std::vector<double> m_weights;
+    std::chrono::steady_clock::time_point m_start, m_last;
+    double m_last_cpu = 0;
+    size_t m_done = 0;
+    double m_ran_weight = 0, m_ran_seconds = 0;
+    json m_log = json::array();
 };
+
+/// Rough size of a default-set scene (primitives), for the ETA only; unknown scenes count as
+/// medium. (Loading every scene up front just to count would cost more than it helps.)
+double scene_size_guess(const std::string& name) {
+    if (name == "conference") return 3.3e5;
+    if (name == "bunny") return 7e4;
+    if (name.rfind("soup-", 0) == 0) return std::atof(name.c_str() + 5);
+    if (name.rfind("spd-gears", 0) == 0) return 4e4;
+    if (name == "cornell-box") return 40;
+    return 5e3;
+}
 
 /// Write `j` atomically (temp file + rename), so an interrupted run never leaves a partial file.
 void run_bench_to(const BenchConfig& cfg, const fs::path& file) {
@@ -117,7 +174,9 @@ Runner add_report_command(CLI::App& app) {
     cmd->add_flag("--quick", a->quick, "Small scenes, fewer rays, short timings (~2 minutes)");
     cmd->add_flag(
         "--no-scaling", [a](size_t) { a->scaling = false; }, "Skip the scaling study");
-    cmd->add_flag("--fresh", a->fresh, "Ignore results already in DIR (default: resume)");
+    cmd->add_flag("--fresh", a->fresh,
+                  "Delete DIR's results, images and heatmaps first (default: resume from them, "
+                  "if they come from a run with the same --quick and --accels)");
     cmd->footer("Results go to DIR/results/ one file per scene; an interrupted run resumes from "
                 "the files already there. The report is DIR/index.html and DIR/report.md.");
     return [a] {
@@ -127,9 +186,38 @@ Runner add_report_command(CLI::App& app) {
             if (s.rfind("scenes/", 0) == 0 && !fs::exists(s))
                 s = std::string(ACCELBENCH_SOURCE_DIR) + "/" + s;
         const fs::path dir(a->out);
-        if (a->fresh) fs::remove_all(dir / "results");
+        if (a->fresh)
+            for (const char* sub : {"results", "images", "heatmaps"}) fs::remove_all(dir / sub);
+        // Resuming reuses files by name: only from a run of the same kind (a --quick run's
+        // bunny is not the full report's bunny).
+        const json kind = {{"quick", a->quick}, {"accels", a->accels}};
+        const fs::path kind_file = dir / "results" / "report-run.json";
+        if (!fs::exists(kind_file) && fs::is_directory(dir / "results") &&
+            !fs::is_empty(dir / "results")) {
+            // Results of a version that did not record its kind: reusing them could mix a
+            // quick run into a full one. Keep them aside (nothing is lost) and start over.
+            const fs::path aside = dir / "results-unrecorded";
+            fs::remove_all(aside);
+            fs::rename(dir / "results", aside);
+            std::cerr << "report: " << (dir / "results").string()
+                      << " has no run record (an earlier version wrote it); moved it to "
+                      << aside.string() << " and starting afresh\n";
+        }
+        if (fs::exists(kind_file)) {
+            json have;
+            try {
+                std::ifstream in(kind_file);
+                have = json::parse(in);
+            } catch (const std::exception&) {
+            }
+            if (have != kind)
+                throw UsageError(dir.string() + " holds results of another kind of report run (" +
+                                 have.dump() + ", this one is " + kind.dump() +
+                                 "); use --fresh to start over or another --out");
+        }
         for (const char* sub : {"results", "results/scaling", "images", "heatmaps"})
             fs::create_directories(dir / sub);
+        write_json(kind_file.string(), kind);
         const std::string python = find_python(); // fail early, before hours of benchmarks
         BenchConfig base;
         base.accels = a->accels;
@@ -137,24 +225,51 @@ Runner add_report_command(CLI::App& app) {
         base.check_rays = a->quick ? 256 : 512;
         base.min_time = a->quick ? 0.02 : 0.1;
         base.progress = false;
-        std::vector<size_t> soups = {1000, 10000, 100000};
-        if (!a->quick) soups.push_back(1000000);
-        Eta eta(scenes.size() * 2 + (a->scaling ? soups.size() : 0) + 3);
+        // Heatmaps come from the builds the benchmark stage already made (one per pair).
+        base.heatmap_dir = (dir / "heatmaps").string();
+        base.heatmap_size = a->quick ? 64 : 128;
+        // Random soups of 10^3..10^6 triangles (10^3..1.6*10^4 for --quick).
+        const std::vector<size_t> soups = a->quick
+                                              ? std::vector<size_t>{1000, 4000, 16000}
+                                              : std::vector<size_t>{1000, 10000, 100000, 1000000};
+        // Cost model of the ETA (rough seconds, calibrated on the CPU seconds per stage of a
+        // full run; only the ratios matter, as the ETA rescales by the measured rate): per
+        // pair, the timed benchmarks (about 2.5 min-times each) plus a size term for builds
+        // and checks.
+        const double pairs = double(Registry::instance().expand(a->accels).size());
+        auto bench_weight = [&](double n, double benchmarks) {
+            return pairs * (benchmarks * 2.5 * base.min_time + 0.3 + n * 1e-5);
+        };
+        std::vector<double> weights;
+        double total_prims = 0;
+        for (const std::string& s : scenes) {
+            const double n = scene_size_guess(bench_scene_name(s));
+            total_prims += n;
+            weights.push_back(bench_weight(n, 6.0));
+            weights.push_back(0.5 + n * 5e-6); // image
+        }
+        if (a->scaling)
+            for (size_t n : soups) weights.push_back(bench_weight(double(n), 4.0));
+        weights.push_back(pairs * (a->quick ? 2.0 : 5.0) + total_prims * pairs * 1e-5);
+        weights.push_back(a->quick ? 10.0 : 50.0);  // accuracy sweep
+        weights.push_back(a->quick ? 30.0 : 140.0); // effect costs
+        Eta eta(weights);
 
         for (const std::string& scene_arg : scenes) {
             const std::string name = bench_scene_name(scene_arg);
             const fs::path result = dir / "results" / ("bench-" + name + ".json");
             if (complete_result(result)) {
-                eta.step("have " + result.string());
+                eta.step("have " + result.string(), false);
             } else {
                 BenchConfig cfg = base;
                 cfg.scenes = {scene_arg};
                 run_bench_to(cfg, result);
                 eta.step("benchmarked " + name);
             }
-            // Image and per-pixel heatmaps of every accelerator that supports the scene.
+            // The rendered image (the heatmaps were written by the benchmark stage).
             const fs::path image = dir / "images" / (name + ".png");
-            if (!fs::exists(image)) {
+            const bool have_image = fs::exists(image);
+            if (!have_image) {
                 const Scene scene = load_scene(scene_arg);
                 const int longest = std::max(scene.camera.width, scene.camera.height);
                 const float s = std::min(1.0f, (a->quick ? 160.0f : 320.0f) / float(longest));
@@ -163,47 +278,68 @@ Runner add_report_command(CLI::App& app) {
                 opt.height = std::max(1, int(float(scene.camera.height) * s));
                 opt.progress = false;
                 const AcceleratorInstance inst = build_accelerator(default_accel(), scene.prims);
-                write_image(image.string(), render(scene, *inst.accel, opt).image);
-                const int hw = std::max(1, opt.width / 2), hh = std::max(1, opt.height / 2);
-                for (const std::string& spec : Registry::instance().expand(a->accels)) {
-                    AcceleratorInstance acc = Registry::instance().create(spec);
-                    if (required_capabilities(scene.prims) & ~acc.entry->capabilities) continue;
-                    acc.accel->build(scene.prims);
-                    const PixelWork w = primary_work(scene, *acc.accel, hw, hh);
-                    const std::string stem = name + "--" + acc.entry->name;
-                    write_npy((dir / "heatmaps" / (stem + "--steps.npy")).string(),
-                              w.traversal_steps, hw, hh);
-                    write_npy((dir / "heatmaps" / (stem + "--tests.npy")).string(),
-                              w.intersection_tests, hw, hh);
-                }
+                const fs::path tmp = dir / "images" / (name + ".partial.png");
+                write_image(tmp.string(), render(scene, *inst.accel, opt).image);
+                fs::rename(tmp, image);
             }
-            eta.step("images and heatmaps of " + name);
+            eta.step("image of " + name, !have_image);
         }
         if (a->scaling) {
+            // Builds that would take too long at the next size are left out from there on, and
+            // the result says so: predicted = measured CPU seconds at this size x (ratio of
+            // sizes)^kGrowth (a little above the N log N of a good builder).
+            constexpr double kGrowth = 1.2;
+            const double limit = a->quick ? 5.0 : 30.0; // CPU seconds of one build
+            std::map<std::string, std::string> skip;
+            size_t previous_n = 0;
+            json previous_pairs = json::array();
             for (size_t n : soups) {
+                for (const json& p : previous_pairs) {
+                    if (!p.contains("build_cpu_seconds") || p.contains("skipped")) continue;
+                    const std::string accel = p.value("accel", "");
+                    const double t = p["build_cpu_seconds"].get<double>();
+                    const double predicted = t * std::pow(double(n) / double(previous_n), kGrowth);
+                    if (predicted > limit && !skip.count(accel)) {
+                        char why[256];
+                        std::snprintf(why, sizeof why,
+                                      "build predicted at %.0f CPU s for %zu triangles (%.3g s "
+                                      "at %zu, times the size ratio^%.1f), above the scaling "
+                                      "study's limit of %.0f s; left out from this size on",
+                                      predicted, n, t, previous_n, kGrowth, limit);
+                        skip[accel] = why;
+                    }
+                }
                 const std::string spec = "soup:" + std::to_string(n);
                 const fs::path result =
                     dir / "results" / "scaling" / ("bench-" + bench_scene_name(spec) + ".json");
-                if (!complete_result(result)) {
+                const bool have = complete_result(result);
+                if (!have) {
                     BenchConfig cfg = base;
                     cfg.scenes = {spec};
                     cfg.ray_classes = {"primary", "random"};
-                    if (n > 10000 && a->accels == "all") {
-                        // O(N) per ray: linear and flat bounding volumes are left out above 10^4.
-                        std::string list;
-                        for (const auto* e : Registry::instance().entries())
-                            if (e->name != "linear" && e->name != "bounding-volumes")
-                                list += (list.empty() ? "" : ",") + e->name;
-                        cfg.accels = list;
-                        cfg.reference = Registry::instance().find("bvh") ? "bvh" : "linear";
-                    }
+                    cfg.heatmap_dir.clear();
+                    // Every accelerator stays in; O(N)-per-ray ones (linear, bounding volumes)
+                    // are checked, counted and timed on fewer rays by the work budget (the
+                    // result's "caps" say so). Above 10^4 triangles the pre-check reference is
+                    // the BVH, itself checked against linear on the capped sample.
+                    if (n > 10000 && Registry::instance().find("bvh")) cfg.reference = "bvh";
+                    cfg.skip = skip;
                     run_bench_to(cfg, result);
                 }
-                eta.step("scaling " + spec);
+                eta.step("scaling " + spec, !have);
+                previous_n = n;
+                previous_pairs = json::array();
+                try {
+                    std::ifstream in(result);
+                    previous_pairs = json::parse(in).at("accelbench").at("pairs");
+                } catch (const std::exception&) {
+                    // unreadable: no predictions from it
+                }
             }
         }
         const fs::path cc = dir / "results" / "crosscheck.json";
-        if (!fs::exists(cc)) {
+        const bool have_cc = fs::exists(cc);
+        if (!have_cc) {
             CrosscheckArgs args;
             args.scenes = scenes;
             args.accels = a->accels;
@@ -213,9 +349,10 @@ Runner add_report_command(CLI::App& app) {
             std::ofstream log((dir / "results" / "crosscheck.txt").string());
             run_crosscheck(args, log);
         }
-        eta.step("cross-check");
+        eta.step("cross-check", !have_cc);
         const fs::path accuracy = dir / "results" / "accuracy.json";
-        if (!fs::exists(accuracy)) { // the accuracy knobs' error and time (docs/accuracy.md)
+        const bool have_accuracy = fs::exists(accuracy);
+        if (!have_accuracy) { // the accuracy knobs' error and time (docs/accuracy.md)
             AccuracyArgs acc = report_accuracy_args(a->quick);
             if (!a->scenes.empty()) acc.scenes = scenes;
             if (a->accels != "all") acc.accels = a->accels;
@@ -223,9 +360,10 @@ Runner add_report_command(CLI::App& app) {
             std::ofstream log((dir / "results" / "accuracy.txt").string());
             run_accuracy(acc, log);
         }
-        eta.step("accuracy sweep");
+        eta.step("accuracy sweep", !have_accuracy);
         const fs::path effects = dir / "results" / "effects.json";
-        if (!fs::exists(effects)) { // effect and motion-blur costs (issue #7)
+        const bool have_effects = fs::exists(effects);
+        if (!have_effects) { // effect and motion-blur costs (issue #7)
             EffectCostArgs ec;
             ec.quick = a->quick;
             ec.accels = a->accels;
@@ -233,7 +371,15 @@ Runner add_report_command(CLI::App& app) {
             std::ofstream log((dir / "results" / "effects.txt").string());
             run_effect_costs(ec, log);
         }
-        eta.step("effect and motion-blur costs");
+        eta.step("effect and motion-blur costs", !have_effects);
+        // Stage times of this run (resumed stages took ~0 s), for the report's provenance; the
+        // load average says how shared the machine was (wall time / CPU time too).
+        double load[3] = {0, 0, 0};
+        getloadavg(load, 3);
+        write_json((dir / "results" / "timings.json").string(),
+                   json{{"quick", a->quick},
+                        {"stages", eta.log()},
+                        {"load_average_at_end", {load[0], load[1], load[2]}}});
         const char* script_env = std::getenv("ACCELBENCH_REPORT_SCRIPT");
         const std::string script =
             script_env ? script_env

@@ -3,8 +3,10 @@
 #include "accel/api/compare.h"
 #include "apps/app.h"
 #include "core/errors.h"
+#include "core/image.h"
 #include "core/loaders/load.h"
 #include "integrators/ray_classes.h"
+#include "integrators/whitted.h"
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
@@ -19,6 +21,7 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <time.h>
 #include <unistd.h>
 
 namespace accelbench {
@@ -98,7 +101,27 @@ struct Pair {
     bool check_ok = true;
     std::string check_message;
     json check;
+    double build_wall = 0;   ///< wall seconds of the first build (the one every stage reuses)
+    bool timed_once = false; ///< build benchmark reports that build instead of rebuilding
 };
+
+/// Rays per class whose work decides a pair's caps (they are also the first rays counted).
+constexpr size_t kPilotRays = 16;
+/// Weight of one intersection test against one traversal step in the work of the caps: a
+/// watertight triangle or a sphere test costs a few box tests (so linear, all tests, is capped
+/// harder than flat bounding volumes, mostly box tests).
+constexpr double kTestWeight = 3.0;
+
+/// CPU seconds of the whole process (all threads) so far.
+double process_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 /// Progress over the whole matrix on stderr, with an ETA; Google Benchmark's console output
 /// is kept for non-terminals.
@@ -164,11 +187,18 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                       {"seed", cfg.seed},
                       {"threads", cfg.threads},
                       {"min_time", cfg.min_time},
-                      {"reference", cfg.reference}};
+                      {"reference", cfg.reference},
+                      {"work_budget", cfg.work_budget},
+                      {"min_capped_rays", kMinCappedRays},
+                      {"test_weight", kTestWeight}};
+    if (!cfg.heatmap_dir.empty())
+        meta["config"]["heatmaps"] = {{"size", cfg.heatmap_size}, {"budget", cfg.heatmap_budget}};
+    const auto matrix_start = std::chrono::steady_clock::now();
     meta["scenes"] = json::array();
     meta["pairs"] = json::array();
     size_t failed_pairs = 0;
     size_t benchmarks = 0;
+    std::vector<std::string> timed_once; // build benchmarks with Iterations(1), manual time
 
     // The share of the matrix to run; the whole scene list is recorded so that `merge` can
     // tell shards of one matrix from shards of another.
@@ -206,15 +236,22 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
         std::vector<RaySet> sets =
             make_ray_sets(*scene, *gen.accel, cfg.ray_classes, cfg.rays_per_class, cfg.seed);
         // Reference records on the check sample of every class.
-        const AcceleratorInstance ref = app::build_accelerator(cfg.reference, scene->prims);
+        // (The ray generator's build is the reference's too when they are the same.)
+        std::unique_ptr<AcceleratorInstance> ref_own;
+        const Accelerator* ref_accel = gen.accel.get();
+        if (cfg.reference != ray_ref) {
+            ref_own = std::make_unique<AcceleratorInstance>(
+                app::build_accelerator(cfg.reference, scene->prims));
+            ref_accel = ref_own->accel.get();
+        }
         std::vector<std::vector<HitRecord>> ref_records(sets.size());
         for (size_t k = 0; k < sets.size(); ++k) {
             const size_t n = std::min(cfg.check_rays, sets[k].rays.size());
             ref_records[k].resize(n);
             tbb::parallel_for(size_t(0), n, [&](size_t i) {
                 Ray r = sets[k].rays[i];
-                ref.accel->intersect(r, ref_records[k][i].hit, nullptr);
-                ref_records[k][i].occluded = ref.accel->occluded(sets[k].rays[i], nullptr);
+                ref_accel->intersect(r, ref_records[k][i].hit, nullptr);
+                ref_records[k][i].occluded = ref_accel->occluded(sets[k].rays[i], nullptr);
             });
         }
         json jscene = {{"name", sname},
@@ -243,6 +280,11 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             const uint32_t missing =
                 app::required_capabilities(scene->prims) & ~entry->capabilities;
             json jp = {{"scene", sname}, {"accel", pair->name}};
+            if (const auto it = cfg.skip.find(pair->name); it != cfg.skip.end()) {
+                jp["skipped"] = it->second;
+                meta["pairs"].push_back(jp);
+                continue;
+            }
             if (missing) {
                 std::string caps;
                 for (const auto& c : capability_names(missing))
@@ -251,17 +293,58 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                 meta["pairs"].push_back(jp);
                 continue;
             }
+            const auto setup_start = std::chrono::steady_clock::now();
             AcceleratorInstance inst = Registry::instance().create(spec);
             pair->spec = inst.spec;
+            const double cpu0 = process_cpu_seconds();
             inst.accel->build(scene->prims);
+            pair->build_wall = seconds_since(setup_start);
+            jp["build_cpu_seconds"] = process_cpu_seconds() - cpu0; // less load-dependent
             pair->info = inst.accel->info();
             pair->accel = std::shared_ptr<Accelerator>(std::move(inst.accel));
+            // This one build serves every stage below (pre-check, work counters, heatmaps,
+            // trace benchmarks) and, when it alone outlasts --min-time, the build benchmark.
+            pair->timed_once = pair->build_wall >= cfg.min_time;
+            // Pilot: the work (steps + tests, closest hit and occlusion) of the first rays of
+            // each class. Work counts are deterministic, so the caps below are too.
+            std::vector<double> pilot(sets.size(), 0.0), pilot_closest(sets.size(), 0.0);
+            for (size_t k = 0; k < sets.size(); ++k) {
+                TraversalStats sc, so;
+                const size_t n = std::min(kPilotRays, sets[k].rays.size());
+                for (size_t i = 0; i < n; ++i) {
+                    Ray r = sets[k].rays[i];
+                    Hit h;
+                    pair->accel->intersect(r, h, &sc);
+                    pair->accel->occluded(sets[k].rays[i], &so);
+                }
+                const double d = double(std::max<size_t>(1, n));
+                pilot_closest[k] =
+                    (double(sc.traversal_steps) + kTestWeight * double(sc.intersection_tests)) / d;
+                pilot[k] =
+                    pilot_closest[k] +
+                    (double(so.traversal_steps) + kTestWeight * double(so.intersection_tests)) / d;
+            }
+            // Rays of a stage for one class: all that were asked for, unless they would cost
+            // more than the work budget (then as many as fit, at least kMinCappedRays).
+            auto capped = [&](size_t wanted, double work_per_ray) {
+                if (cfg.work_budget <= 0 || work_per_ray * double(wanted) <= cfg.work_budget)
+                    return wanted;
+                const size_t fit = size_t(cfg.work_budget / work_per_ray);
+                return std::min(wanted, std::max(kMinCappedRays, fit));
+            };
+            json caps = json::object();
+            bool any_cap = false;
             // Pre-check: the pair is timed only if its hits match on the sample.
             json jcheck = json::object();
             for (size_t k = 0; k < sets.size(); ++k) {
                 size_t identical_n = 0, classified = 0, failures = 0;
                 std::string first_failure;
-                for (size_t i = 0; i < ref_records[k].size(); ++i) {
+                const size_t check_n = capped(ref_records[k].size(), pilot[k]);
+                if (check_n < ref_records[k].size()) {
+                    any_cap = true;
+                    caps["check_rays"][sets[k].name] = check_n;
+                }
+                for (size_t i = 0; i < check_n; ++i) {
                     HitRecord rec;
                     Ray r = sets[k].rays[i];
                     pair->accel->intersect(r, rec.hit, nullptr);
@@ -278,7 +361,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                         ++failures;
                     }
                 }
-                jcheck[sets[k].name] = {{"rays", ref_records[k].size()},
+                jcheck[sets[k].name] = {{"rays", check_n},
                                         {"identical", identical_n},
                                         {"classified", classified},
                                         {"failed", failures}};
@@ -293,12 +376,18 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             if (!pair->check_ok) ++failed_pairs;
             // Traversal work per ray, measured once outside the timed loop.
             json work = json::object();
-            for (const RaySet& s : sets) {
+            for (size_t k = 0; k < sets.size(); ++k) {
+                const RaySet& s = sets[k];
                 TraversalStats st, so;
                 uint64_t hits = 0, occluded_hits = 0;
                 // A prefix of the class: per-ray averages need no more, and O(N) structures
-                // on large scenes (linear on the conference room) would dominate the run.
-                const size_t work_n = std::min(cfg.work_rays, s.rays.size());
+                // on large scenes (linear on the conference room) are capped by the budget.
+                const size_t wanted = std::min(cfg.work_rays, s.rays.size());
+                const size_t work_n = capped(wanted, pilot[k]);
+                if (work_n < wanted) {
+                    any_cap = true;
+                    caps["work_rays"][s.name] = work_n;
+                }
                 for (size_t i = 0; i < work_n; ++i) {
                     const Ray& src = s.rays[i];
                     Ray r = src;
@@ -322,6 +411,58 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                                 {"occluded_traversal_steps", double(so.traversal_steps) / n},
                                 {"occluded_intersection_tests", double(so.intersection_tests) / n}};
             }
+            // Timed batches: one costs at most about the work budget (so that --min-time is
+            // met by several iterations rather than overshot by one).
+            double worst = 0;
+            for (double w : pilot) worst = std::max(worst, w);
+            size_t batch = cfg.batch;
+            if (cfg.work_budget > 0 && worst * double(batch) > cfg.work_budget) {
+                batch = std::min(cfg.batch, std::max<size_t>(16, size_t(cfg.work_budget / worst)));
+                if (batch < cfg.batch) {
+                    any_cap = true;
+                    caps["batch"] = batch;
+                }
+            }
+            // Per-pixel heatmaps of the camera's primary rays, with the build at hand.
+            json heat = nullptr;
+            if (!cfg.heatmap_dir.empty()) {
+                const int longest =
+                    std::max(1, std::max(scene->camera.width, scene->camera.height));
+                const double f = std::min(1.0, double(cfg.heatmap_size) / double(longest));
+                const int hw = std::max(1, int(double(scene->camera.width) * f));
+                const int hh = std::max(1, int(double(scene->camera.height) * f));
+                double wp = 0;
+                for (size_t k = 0; k < sets.size(); ++k)
+                    if (sets[k].name == "primary") wp = pilot_closest[k];
+                const double cost = wp * double(hw) * double(hh);
+                if (cfg.heatmap_budget > 0 && cost > cfg.heatmap_budget) {
+                    heat = {{"skipped", "work about " + std::to_string(int64_t(wp)) +
+                                            " per primary ray (steps + 3 x tests): " +
+                                            std::to_string(hw) + "x" + std::to_string(hh) +
+                                            " pixels exceed the heatmap work budget"}};
+                } else {
+                    const PixelWork w = primary_work(*scene, *pair->accel, hw, hh);
+                    const std::string stem =
+                        (std::filesystem::path(cfg.heatmap_dir) / (sname + "--" + pair->name))
+                            .string();
+                    write_npy(stem + "--steps.npy", w.traversal_steps, hw, hh);
+                    write_npy(stem + "--tests.npy", w.intersection_tests, hw, hh);
+                    heat = {{"width", hw}, {"height", hh}};
+                }
+            }
+            if (any_cap) {
+                json pj = json::object();
+                for (size_t k = 0; k < sets.size(); ++k) pj[sets[k].name] = pilot[k];
+                caps["pilot_work_per_ray"] = pj;
+                caps["reason"] = "pilot work per ray (traversal steps + 3 x intersection tests, "
+                                 "closest hit + occlusion, first " +
+                                 std::to_string(kPilotRays) +
+                                 " rays) times the rays asked for exceeds the work budget";
+                jp["caps"] = caps;
+            }
+            if (!heat.is_null()) jp["heatmap"] = heat;
+            jp["build_timed_once"] = pair->timed_once;
+            jp["setup_seconds"] = seconds_since(setup_start);
             jp["spec"] = pair->spec;
             jp["exact"] = pair->accel->exact();
             jp["check_ok"] = pair->check_ok;
@@ -342,29 +483,47 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             Pair* p = pair.get();
             const std::string base = sname + "/" + p->name;
             const double prims_n = double(std::max<size_t>(1, scene->prims.size()));
-            benchmark::RegisterBenchmark(("build/" + base).c_str(), [p, prims_n](
-                                                                        benchmark::State& state) {
-                if (!p->check_ok) {
-                    state.SkipWithError(p->check_message.c_str());
-                    return;
-                }
-                AccelInfo info;
-                for (auto _ : state) {
-                    AcceleratorInstance fresh = Registry::instance().create(p->spec);
-                    fresh.accel->build(p->scene->prims);
-                    info = fresh.accel->info();
-                    state.PauseTiming();
-                    fresh.accel.reset(); // destruction is not part of the build
-                    state.ResumeTiming();
-                }
-                state.counters["build_ms"] = info.build_seconds * 1e3;
-                state.counters["bytes"] = double(info.bytes);
-                state.counters["bytes_per_prim"] = double(info.bytes) / prims_n;
-                state.counters["nodes"] = double(info.nodes);
-                state.counters["refs_per_prim"] = info.refs_per_prim;
-                state.counters["sah_cost"] = info.sah_cost;
-                state.counters["depth"] = double(info.depth);
-            })->Unit(benchmark::kMillisecond);
+            auto* bb = benchmark::RegisterBenchmark(
+                ("build/" + base).c_str(), [p, prims_n](benchmark::State& state) {
+                    if (!p->check_ok) {
+                        state.SkipWithError(p->check_message.c_str());
+                        return;
+                    }
+                    if (p->timed_once) {
+                        // One build already took longer than --min-time: report it (wall clock)
+                        // rather than build again.
+                        for (auto _ : state) state.SetIterationTime(p->build_wall);
+                        state.counters["build_ms"] = p->info.build_seconds * 1e3;
+                        state.counters["bytes"] = double(p->info.bytes);
+                        state.counters["bytes_per_prim"] = double(p->info.bytes) / prims_n;
+                        state.counters["nodes"] = double(p->info.nodes);
+                        state.counters["refs_per_prim"] = p->info.refs_per_prim;
+                        state.counters["sah_cost"] = p->info.sah_cost;
+                        state.counters["depth"] = double(p->info.depth);
+                        return;
+                    }
+                    AccelInfo info;
+                    for (auto _ : state) {
+                        AcceleratorInstance fresh = Registry::instance().create(p->spec);
+                        fresh.accel->build(p->scene->prims);
+                        info = fresh.accel->info();
+                        state.PauseTiming();
+                        fresh.accel.reset(); // destruction is not part of the build
+                        state.ResumeTiming();
+                    }
+                    state.counters["build_ms"] = info.build_seconds * 1e3;
+                    state.counters["bytes"] = double(info.bytes);
+                    state.counters["bytes_per_prim"] = double(info.bytes) / prims_n;
+                    state.counters["nodes"] = double(info.nodes);
+                    state.counters["refs_per_prim"] = info.refs_per_prim;
+                    state.counters["sah_cost"] = info.sah_cost;
+                    state.counters["depth"] = double(info.depth);
+                });
+            bb->Unit(benchmark::kMillisecond);
+            if (p->timed_once) {
+                bb->Iterations(1)->UseManualTime();
+                timed_once.push_back("build/" + base);
+            }
             ++benchmarks;
             const json& pwork = meta["pairs"].back()["work_per_ray"];
             for (size_t k = 0; k < sets.size(); ++k) {
@@ -374,7 +533,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                     const size_t set_index = k;
                     const json w = pwork[sets[k].name];
                     const int threads = cfg.threads;
-                    const size_t batch = cfg.batch * size_t(std::max(1, threads));
+                    const size_t pair_batch = batch * size_t(std::max(1, threads));
                     const size_t scene_index = scenes.size();
                     auto* sets_owner = &ray_sets;
                     auto* b =
@@ -394,10 +553,10 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                             size_t cursor = 0;
                             uint64_t hits = 0, traced = 0;
                             for (auto _ : state) {
-                                trace_batch(*p->accel, rays, cursor, batch, occlusion, threads,
+                                trace_batch(*p->accel, rays, cursor, pair_batch, occlusion, threads,
                                             arena.get(), hits);
-                                cursor = (cursor + batch) % rays.size();
-                                traced += batch;
+                                cursor = (cursor + pair_batch) % rays.size();
+                                traced += pair_batch;
                             }
                             benchmark::DoNotOptimize(hits);
                             state.counters["Mrays_per_s"] = benchmark::Counter(
@@ -436,9 +595,15 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     for (auto& a : args) argv.push_back(a.data());
     int argc = int(argv.size());
     benchmark::Initialize(&argc, argv.data());
-    for (const auto& [k, v] : meta["provenance"].items())
-        benchmark::AddCustomContext("accelbench_" + k,
-                                    v.is_string() ? v.get<std::string>() : v.dump());
+    // Google Benchmark keeps its context for the process: add it once (`report` runs several
+    // matrices; the provenance does not change between them).
+    static bool context_added = false;
+    if (!context_added)
+        for (const auto& [k, v] : meta["provenance"].items())
+            benchmark::AddCustomContext("accelbench_" + k,
+                                        v.is_string() ? v.get<std::string>() : v.dump());
+    context_added = true;
+    const double setup_seconds = seconds_since(matrix_start);
     ProgressReporter display(benchmarks, cfg.progress);
     benchmark::RunSpecifiedBenchmarks(&display);
     benchmark::ClearRegisteredBenchmarks();
@@ -447,6 +612,19 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     if (!in) throw UsageError("benchmark output '" + out_path + "' was not written");
     json result = json::parse(in);
     in.close();
+    // Google Benchmark names builds timed once "build/S/A/iterations:1/manual_time"; the
+    // contract is "build/S/A" (the entry's "iterations" and the pair's "build_timed_once" say
+    // how it was timed).
+    if (result.contains("benchmarks"))
+        for (json& b : result["benchmarks"])
+            for (const char* key : {"name", "run_name"}) {
+                if (!b.contains(key) || !b[key].is_string()) continue;
+                const std::string n = b[key].get<std::string>();
+                for (const std::string& base : timed_once)
+                    if (n.rfind(base + "/iterations:1", 0) == 0) b[key] = base;
+            }
+    meta["timings"] = {{"setup_seconds", setup_seconds},
+                       {"benchmark_seconds", seconds_since(matrix_start) - setup_seconds}};
     result["accelbench"] = meta;
     app::write_json(out_path, result);
     return failed_pairs;

@@ -2,6 +2,7 @@
 /// The benchmark matrix: scene x accelerator x ray class, timed by Google Benchmark after each
 /// (scene, accelerator) pair has been cross-checked on a sample of its rays.
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,25 @@ struct BenchConfig {
     bool progress = true;
     size_t shard_index = 0; ///< 1-based shard to run (0: the whole matrix)
     size_t shard_count = 0; ///< number of shards the matrix is split into (0: unsharded)
+    /// Work budget (traversal steps + 3 x intersection tests) per ray class for each of the
+    /// pre-check and the work counters of one pair: a pair whose rays cost more (O(N) per ray,
+    /// e.g. linear on 10^5 triangles) is checked and counted on fewer rays (at least
+    /// kMinCappedRays), and timed in smaller batches. Caps are recorded in the pair's "caps".
+    /// 0: never cap.
+    double work_budget = 3e7;
+    /// Directory for per-pixel heatmaps (<scene>--<accel>--steps.npy / --tests.npy) of the
+    /// scene camera's primary rays, computed with the accelerator the pair already built;
+    /// empty: none.
+    std::string heatmap_dir;
+    int heatmap_size = 128;      ///< longest side of the heatmaps, pixels
+    double heatmap_budget = 2e8; ///< work budget of one heatmap; costlier pairs are skipped
+    /// Accelerator names left out by the caller, with the reason recorded as the pair's
+    /// "skipped" (e.g. the report's scaling study skipping builds predicted to be too slow).
+    std::map<std::string, std::string> skip;
 };
+
+/// Fewest rays per class a capped pair is still checked and counted on.
+inline constexpr size_t kMinCappedRays = 64;
 
 /// A share of the matrix: shard `index` of `count`, 1-based (1..count), as Slurm numbers the
 /// tasks of an `--array=1-N` job.

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The main job on the default scene set: render the default scenes to out/ (PNG and EXR, with
-# ray statistics), then benchmark, cross-check and write the report to out/report/.
-# REPORT=full runs the full default set (SPD standard sizes, bunny, conference room, Cornell
-# box) instead of the quick one; results already in out/report/results are reused (resume).
+# ray statistics), then benchmark, cross-check and write the report to out/report/ on the full
+# default set (SPD standard sizes, bunny, conference room, Cornell box, every accelerator;
+# ~10 CPU minutes, so <= 20 min on an idle 2-core machine). REPORT=quick writes the quick
+# report to out/report-quick/ instead (~1.5 CPU minutes). Results already in the report's
+# results/ are reused (resume); results/timings.json has the wall and CPU seconds per stage.
 set -euo pipefail
 exe=${1:?usage: main-job.sh PATH/TO/accelbench}
 out=${OUT_DIR:-out}
@@ -22,9 +24,13 @@ for entry in "${scenes[@]}"; do
 done
 echo "main-job: images and statistics in $out/"
 
-if [[ "${REPORT:-quick}" == full ]]; then
-  "$exe" report --out "$out/report"
+# The two kinds go to different directories, so that switching between them resumes each one
+# instead of refusing (a report directory only resumes a run of its own kind).
+if [[ "${REPORT:-full}" == quick ]]; then
+  report_dir="$out/report-quick"
+  "$exe" report --quick --out "$report_dir"
 else
-  "$exe" report --quick --out "$out/report"
+  report_dir="$out/report"
+  "$exe" report --out "$report_dir"
 fi
-echo "main-job: report in $out/report/index.html and $out/report/report.md"
+echo "main-job: report in $report_dir/index.html and $report_dir/report.md"

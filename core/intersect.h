@@ -92,11 +92,35 @@ inline bool intersect_triangle_watertight_wide(const PreparedRay& r, const Vec3f
     return std::isfinite(out.t);
 }
 
+namespace detail {
+/// The t error bound of intersect_triangle_watertight evaluated exactly as it always was (the
+/// decision of record); called only when the fast sufficient test below does not decide.
+[[gnu::noinline, gnu::cold]] inline bool watertight_t_beyond_bound(float t, float inv_det, float sx,
+                                                                   float sy, float max_x,
+                                                                   float max_y, float max_z,
+                                                                   float max_kz, float max_e) {
+    const double g2 = gamma_bound(2), g3 = gamma_bound(3), g5 = gamma_bound(5);
+    const double delta_z = g3 * double(max_z);
+    const double delta_x = g5 * (double(max_x) + 2.0 * std::fabs(double(sx)) * double(max_kz));
+    const double delta_y = g5 * (double(max_y) + 2.0 * std::fabs(double(sy)) * double(max_kz));
+    const double delta_e = 2.0 * (g2 * double(max_x) * double(max_y) + delta_y * double(max_x) +
+                                  delta_x * double(max_y));
+    const double delta_t =
+        3.0 *
+        (g3 * double(max_e) * double(max_z) + delta_e * double(max_z) + delta_z * double(max_e)) *
+        std::fabs(double(inv_det));
+    return double(t) > delta_t;
+}
+} // namespace detail
+
 /// Watertight ray-triangle test (Woop, Benthin, Wald, JCGT 2013), two-sided.
 /// u and v are the barycentric weights of v1 and v2. Falls back to double precision for edge
-/// functions that are exactly zero, as the paper does.
-inline bool intersect_triangle_watertight(const PreparedRay& r, const Vec3f& v0, const Vec3f& v1,
-                                          const Vec3f& v2, KernelHit& out) {
+/// functions that are exactly zero, as the paper does. Contract relied on by the comparison
+/// rules (accel/api/compare.cpp): a false return with a finite `out.t` means the hit was
+/// computed (t, u, v written) and declined only because t does not exceed its error bound.
+[[gnu::always_inline]] inline bool intersect_triangle_watertight(const PreparedRay& r,
+                                                                 const Vec3f& v0, const Vec3f& v1,
+                                                                 const Vec3f& v2, KernelHit& out) {
     const Vec3f a = v0 - r.ray.origin;
     const Vec3f b = v1 - r.ray.origin;
     const Vec3f c = v2 - r.ray.origin;
@@ -132,20 +156,39 @@ inline bool intersect_triangle_watertight(const PreparedRay& r, const Vec3f& v0,
     // rounding error (pbrt-v3 sec. 3.9.6, with the shear error taken from |S|*z rather than z,
     // which is tighter and still a bound). Hits within that bound of the origin, including
     // t = 0 on the surface the ray starts on, are not reported: this is what keeps spawned rays
-    // from re-hitting their own surface. Evaluated in double so the bound cannot overflow.
-    const double g2 = gamma_bound(2), g3 = gamma_bound(3), g5 = gamma_bound(5);
-    const double max_z = std::max({std::fabs(az), std::fabs(bz), std::fabs(cz)});
-    const double max_x = std::max({std::fabs(ax), std::fabs(bx), std::fabs(cx)});
-    const double max_y = std::max({std::fabs(ay), std::fabs(by), std::fabs(cy)});
-    const double max_kz = std::max({std::fabs(a[r.kz]), std::fabs(b[r.kz]), std::fabs(c[r.kz])});
-    const double delta_z = g3 * max_z;
-    const double delta_x = g5 * (max_x + 2.0 * std::fabs(r.sx) * max_kz);
-    const double delta_y = g5 * (max_y + 2.0 * std::fabs(r.sy) * max_kz);
-    const double delta_e = 2.0 * (g2 * max_x * max_y + delta_y * max_x + delta_x * max_y);
-    const double max_e = std::max({std::fabs(u), std::fabs(v), std::fabs(w)});
-    const double delta_t =
-        3.0 * (g3 * max_e * max_z + delta_e * max_z + delta_z * max_e) * std::fabs(inv_det);
-    return double(out.t) > delta_t;
+    // from re-hitting their own surface. The bound of record (delta_t) is evaluated in double
+    // in detail::watertight_t_beyond_bound; it is reached only when the cheaper sufficient
+    // test below fails.
+    const float max_z = std::max({std::fabs(az), std::fabs(bz), std::fabs(cz)});
+    const float max_x = std::max({std::fabs(ax), std::fabs(bx), std::fabs(cx)});
+    const float max_y = std::max({std::fabs(ay), std::fabs(by), std::fabs(cy)});
+    const float max_kz = std::max({std::fabs(a[r.kz]), std::fabs(b[r.kz]), std::fabs(c[r.kz])});
+    const float max_e = std::max({std::fabs(u), std::fabs(v), std::fabs(w)});
+    // Fast sufficient test: t > F implies t > delta_t, so it never changes the result.
+    // Proof. Write X, Y, Z, K, E for max_x, max_y, max_z, max_kz, max_e, S = |sx|, T = |sy|,
+    // I = |inv_det| (float values, taken as exact reals), and g_n for the float gamma_bound(n)
+    // (g2 <= g3 <= g5: gamma grows with n and rounding is monotonic). In exact arithmetic
+    //   delta_t = 3 I Z (2 g3 E + 2 (g2 + 2 g5) X Y + 4 g5 K (T X + S Y))
+    //          <= 18 g5 I Z (E + X Y + K (T X + S Y)) = (18/20) F_exact,
+    // with F_exact = 20 g5 I Z (E + X Y + K (T X + S Y)). At this point every operand is finite
+    // (an infinite or NaN a, b, c component, sx, sy, az..cz or inv_det makes u, v, w or t
+    // non-finite, and those returned above), and a non-zero one lies in [2^-149, 2^128]; every
+    // term of either bound is a constant in [2^-24, 2^6] times at most six operands, so in
+    // [2^-1000, 2^1000]: no double operation underflows or overflows, each rounds to nearest
+    // with relative error at most u = 2^-53, and exact zeros stay zeros. The reference takes at
+    // most 11 roundings on any term, F below at most 5 (20 * g5 is exact), and all terms are
+    // non-negative, so
+    //   delta_t(double) <= (1 + u)^11 delta_t <= (1 + u)^11 (9/10) F_exact
+    //                   <  (1 - u)^5 F_exact <= F(double).
+    // Hence double(t) > F(double) implies double(t) > delta_t(double): the same decision, and
+    // t, u, v are already written. Otherwise the exact computation decides.
+    const double x = max_x, y = max_y, k = max_kz, e = max_e;
+    const double fast_bound =
+        (20.0 * double(gamma_bound(5)) * std::fabs(double(inv_det))) * double(max_z) *
+        ((e + x * y) + k * (std::fabs(double(r.sy)) * x + std::fabs(double(r.sx)) * y));
+    if (double(out.t) > fast_bound) return true;
+    return detail::watertight_t_beyond_bound(out.t, inv_det, r.sx, r.sy, max_x, max_y, max_z,
+                                             max_kz, max_e);
 }
 
 /// Moller-Trumbore ray-triangle test (1997), two-sided; not watertight (an accuracy knob).

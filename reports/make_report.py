@@ -12,6 +12,7 @@ See reports/README.md.
 """
 
 import argparse
+import json
 import math
 import os
 import re
@@ -91,9 +92,37 @@ class Report:
         report_accuracy.section(self.doc, self.data, self.plot_path)
         report_effects.section(self.doc, self.data, self.plot_path)
         self.extra_sections()
+        self.run_times()
         if self.data.problems:
             d.heading(1, "Input problems")
             d.items(["could not read " + p for p in self.data.problems])
+
+    # Run time of the stages ------------------------------------------------------------------
+
+    def run_times(self):
+        """results/timings.json (written by `accelbench report`): wall seconds per stage."""
+        path = os.path.join(self.data.root, "results", "timings.json")
+        if not os.path.exists(path):
+            return
+        d = self.doc
+        d.heading(1, "Run time")
+        try:
+            with open(path) as fh:
+                stages = json.load(fh).get("stages") or []
+        except (OSError, ValueError) as e:
+            d.para("results/timings.json unreadable: %s" % e)
+            return
+        rows = [[str(st.get("stage", "")), fmt(st.get("seconds")), fmt(st.get("cpu_seconds")),
+                 "yes" if st.get("resumed") else "no"] for st in stages]
+        d.para("Wall-clock and CPU seconds (all threads) of each stage of the last "
+               "`accelbench report` run in this directory, before this document was drawn (a "
+               "resumed stage reused files already written, so its time is ~0). Total %s s "
+               "wall, %s s CPU. On a shared machine the wall time is inflated by the load; "
+               "the CPU time is what an idle machine would need (less where a stage runs "
+               "threads in parallel)." %
+               (fmt(sum(float(st.get("seconds") or 0) for st in stages)),
+                fmt(sum(float(st.get("cpu_seconds") or 0) for st in stages))))
+        d.table("timings", ["Stage", "Seconds", "CPU seconds", "Resumed"], rows)
 
     # Provenance ------------------------------------------------------------------------------
 
@@ -291,8 +320,9 @@ class Report:
             bpp.append(f.value("build", scene, a, None, "bytes_per_prim"))
             labels.append(blocked_cell(state).split(":")[0])
         d.heading(2, "Build and memory")
-        d.para("Build ms is the accelerator's own build time of the last timed build; bytes "
-               "count the structure (for Embree its reported memory plus shared buffers). "
+        d.para("Build ms is the accelerator's own build time of the last timed build (a build "
+               "that alone outlasts the minimum benchmark time is timed once: the build every "
+               "other stage of the pair reused); bytes count the structure (for Embree its reported memory plus shared buffers). "
                "A 0 in a structure field can also mean the accelerator does not report it "
                "(AccelInfo leaves such fields at 0; Embree reports no node counts or SAH cost).")
         d.table("build " + key, cols, rows)
@@ -326,7 +356,8 @@ class Report:
                     ("trace", "leaves_per_ray"), ("occluded", "traversal_steps_per_ray"),
                     ("occluded", "intersection_tests_per_ray"))])
         d.heading(2, "Traversal work per ray")
-        d.para("Means over all rays of the class, counted once outside the timed loop. Each "
+        d.para("Means over the first rays of the class (the configured work count, fewer for "
+               "the capped pairs listed below), counted once outside the timed loop. Each "
                "accelerator counts its own steps (nodes, cells or leaves visited); Embree's "
                "internal traversal is not visible, so its steps read 0 and its tests count "
                "only user-geometry primitives.")
@@ -345,6 +376,35 @@ class Report:
             d.heading(2, "Pre-check against %s" % fmt(f.config.get("reference", NOT_RECORDED)))
             d.table("precheck " + key, ["Accelerator", "Ray class", "Rays", "Identical",
                                         "Classified", "Failed"], rows)
+        self.caps_section(f, scene, accels)
+
+    def caps_section(self, f, scene, accels):
+        """Pairs checked, counted or timed on fewer rays than configured (never silently)."""
+        d = self.doc
+        items = []
+        for a in accels:
+            caps = (f.pairs.get((scene, a)) or {}).get("caps")
+            if not caps:
+                continue
+            parts = []
+            for what, label in (("check_rays", "pre-check rays"), ("work_rays", "work-count rays")):
+                if caps.get(what):
+                    parts.append("%s %s" % (label, ", ".join(
+                        "%s %s" % (c, fmt(n)) for c, n in sorted(caps[what].items()))))
+            if caps.get("batch") is not None:
+                parts.append("timed in batches of %s rays" % fmt(caps["batch"]))
+            pilot = caps.get("pilot_work_per_ray") or {}
+            parts.append("pilot work per ray " + ", ".join(
+                "%s %s" % (c, fmt(round(v))) for c, v in sorted(pilot.items())))
+            items.append("%s: %s" % (a, "; ".join(parts)))
+        if items:
+            d.heading(2, "Capped pairs")
+            d.para("These pairs cost too much per ray for the full samples (work budget %s "
+                   "(traversal steps + 3 x intersection tests) per class and stage; at least %s rays "
+                   "are kept). Their throughput is still timed for the minimum benchmark time, "
+                   "on the same rays, in smaller batches." %
+                   (fmt(f.config.get("work_budget")), fmt(f.config.get("min_capped_rays"))))
+            d.items(items)
 
     # Scaling ---------------------------------------------------------------------------------
 
@@ -456,6 +516,16 @@ class Report:
                "scene, all accelerators share one colour scale per quantity.")
         for scene, by_accel in sorted(self.data.heatmaps.items()):
             d.heading(2, "Heatmaps: %s" % scene)
+            skipped = []
+            for f in self.data.bench:
+                for (sc, a), pair in sorted(f.pairs.items()):
+                    h = pair.get("heatmap") or {}
+                    if sc == scene and h.get("skipped"):
+                        skipped.append("%s: not drawn (%s)" % (a, h["skipped"]))
+            if skipped:
+                d.para("Heatmaps not computed (an O(N)-per-ray structure's map is flat at N; "
+                       "its per-ray work is in the tables above):")
+                d.items(skipped)
             arrays, rows, bad = {}, [], []
             for a, metrics in by_accel.items():
                 for m, path in sorted(metrics.items()):
@@ -510,9 +580,12 @@ class Report:
         if cc is None:
             d.para(NOT_MEASURED + ": no results/crosscheck.json in the result directory.")
             return
+        ref = cc.get("reference", NOT_RECORDED)
+        if ref == "auto":  # chosen per scene (linear, or bvh checked against linear's sample)
+            ref = "chosen per scene (column 'reference'; see docs/crosscheck.md)"
         d.para("Each accelerator against the reference %s on the same rays: identical hits, "
                "disagreements classified as benign (baselines only) and failures. Overall: %s."
-               % (fmt(cc.get("reference", NOT_RECORDED)),
+               % (fmt(ref),
                   "FAILED" if cc.get("failed") else "all accelerators agree"))
         rows = []
         for s in cc.get("scenes", []) or []:

@@ -87,8 +87,11 @@ TEST_CASE("conformance check catches the first-hit accelerator") {
     const CheckReport report = check_against_linear(*broken.accel, prims, rays);
     INFO("seed " << seed << ": " << report.summary());
     REQUIRE(report.failures > 0);
-    // The failures are wrong closest hits, not contract slips.
-    CHECK(report.classes.count("prim-mismatch") + report.classes.count("t-mismatch") > 0);
+    // The failures are wrong closest hits (a farther primitive: a leak through the nearer one
+    // when the exact referee confirms it, else a primitive mismatch), not contract slips.
+    CHECK(report.classes.count("leak") + report.classes.count("prim-mismatch") +
+              report.classes.count("t-mismatch") >
+          0);
     CHECK(report.classes.count("contract:return-value") == 0);
 
     // The same check on linear itself reports nothing, so it is the accelerator being caught.
@@ -108,6 +111,18 @@ TEST_CASE("classification of the broken accelerator's differences") {
     const TraceRecord a = trace(*linear.accel, ray), b = trace(*broken.accel, ray);
     REQUIRE(a.hit.prim == 8u);
     REQUIRE(b.hit.prim == 0u);
-    CHECK(classify_hits(prims, ray, a.hit, b.hit, true) == "prim-mismatch");
-    CHECK(compare_hits(prims, ray, a.hit, b.hit, false).failure); // not excused for baselines
+    // Ours: any difference fails, whatever its class.
+    CHECK(compare_hits(prims, ray, a.hit, b.hit, true).failure);
+    // Under the baseline rules the difference is refereed: with the exact referee (CGAL) it
+    // confirms linear's nearer hit, so the baseline leaked (reported, per issue #5); without
+    // a referee it stays an unexplained prim-mismatch, which fails.
+    const HitComparison as_baseline = compare_hits(prims, ray, a.hit, b.hit, false);
+    if (exact_triangle_referee()) {
+        CHECK(as_baseline.classification == "leak");
+        CHECK_FALSE(as_baseline.failure);
+    } else {
+        CHECK(as_baseline.classification == "prim-mismatch");
+        CHECK(as_baseline.failure);
+    }
+    CHECK(classify_hits(prims, ray, a.hit, b.hit, true) == as_baseline.classification);
 }

@@ -1,7 +1,8 @@
 /// Randomised property test (issue #5): random scenes x random rays, every registered
 /// accelerator against `linear`. Own accelerators must be bit-identical to linear (prim, t, u, v,
 /// occluded, and the accelerator contract of support/compare.h); baselines (Embree, CGAL) are
-/// held to the tolerance rules of accel/api/compare.h, and every unexplained difference fails.
+/// held, on every ray family, to the cross-check's classified comparison (compare_records of
+/// accel/api/compare.h with the exact referee), and every unexplained difference fails.
 ///
 /// Scene families: triangle soups; soups with degenerate (collinear, point) and duplicated
 /// triangles; flat axis-aligned sheets (including a scene whose bounds have zero thickness);
@@ -24,6 +25,7 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+#include <map>
 #include <sstream>
 
 using namespace accelbench;
@@ -279,18 +281,6 @@ Vec3f signed_zeros(Vec3f d, Rng& rng) {
     return d;
 }
 
-/// Ray families whose baseline differences the comparison rules of accel/api/compare.h do not
-/// (yet) cover, so baselines are only reported on them: intervals ending exactly at linear's t
-/// (the exact referee then often says the float hit lies outside the segment); direction
-/// scales beyond 2^20 either way (Embree turns components beyond 1.8e18 into misses); rays
-/// from a surface or aimed exactly at a vertex or edge (CGAL's occluded() and closest hit
-/// disagree with each other there, which occluded_agrees() does not classify). Own
-/// accelerators are judged on every family.
-bool baseline_judged(const std::string& family) {
-    return family != "interval-boundary" && family != "extreme-scale" && family != "from-surface" &&
-           family != "aimed-at-vertex-or-edge";
-}
-
 /// The rays of one scenario, with the index where each family starts.
 struct RaySets {
     std::vector<Ray> rays;
@@ -431,6 +421,57 @@ Verdict check_one(const std::string& name, const Accelerator& accel, const Scena
     return v;
 }
 
+/// A baseline's rays [first, last) judged by compare_records, plus the hit contract.
+struct BaselineJudgement {
+    size_t rays = 0, identical = 0, classified = 0, failures = 0, contract_failures = 0;
+    std::map<std::string, size_t> kinds;
+    std::vector<std::string> lines; ///< the first failures, as hex floats
+    std::string summary() const {
+        std::ostringstream out;
+        out << rays << " rays: " << identical << " identical, " << classified << " classified, "
+            << failures << " failed, " << contract_failures << " contract failures;";
+        for (const auto& [k, n] : kinds) out << " " << k << "=" << n;
+        for (const std::string& l : lines) out << "\n  " << l;
+        return out.str();
+    }
+};
+
+BaselineJudgement judge_baseline(const Accelerator& accel, const PrimitiveSet& prims,
+                                 const std::vector<Ray>& rays,
+                                 const std::vector<TraceRecord>& reference, size_t first,
+                                 size_t last) {
+    BaselineJudgement j;
+    for (size_t i = first; i < last; ++i) {
+        const TraceRecord rec = trace(accel, rays[i]);
+        ++j.rays;
+        // The hit contract: a hit lies in [tmin, tmax] and shrinks tmax to its t; a miss
+        // leaves the ray alone.
+        const bool contract =
+            rec.returned == rec.hit.valid() &&
+            (rec.returned ? rec.hit.t >= rays[i].tmin && rec.hit.t <= rays[i].tmax &&
+                                same_bits(rec.ray_after.tmax, rec.hit.t)
+                          : same_bits(rec.ray_after.tmax, rays[i].tmax));
+        const Comparison c =
+            compare_records(prims, rays[i], {reference[i].hit, reference[i].occluded},
+                            {rec.hit, rec.occluded}, accel.exact());
+        if (!contract) ++j.contract_failures;
+        if (c.verdict == Comparison::Identical) {
+            ++j.identical;
+            continue;
+        }
+        ++j.kinds[c.kind];
+        if (c.verdict == Comparison::Classified) {
+            ++j.classified;
+            continue;
+        }
+        ++j.failures;
+        if (j.lines.size() < 4)
+            j.lines.push_back("FAIL " + c.kind + " #" + std::to_string(i) + " " +
+                              describe(rays[i]) + "\n    " + c.detail);
+    }
+    return j;
+}
+
 const std::vector<std::string> kFamilies{"soup", "degenerate", "sheets", "mixed", "huge-tiny"};
 
 std::string context(const Scenario& s, uint64_t ray_seed, size_t nrays) {
@@ -520,15 +561,6 @@ TEST_CASE("property: every accelerator equals linear on random scenes and rays",
             const std::vector<Ray>& rays = sets.rays;
             INFO(context(s, ray_seed, rays.size()));
             REQUIRE(s.prims.size() > 0);
-            // Baselines are judged on the families the comparison rules cover; the others are
-            // reported (WARN) with their counts.
-            std::vector<Ray> judged, unjudged;
-            std::vector<TraceRecord> judged_ref, unjudged_ref;
-            for (size_t i = 0; i < rays.size(); ++i) {
-                const bool j = baseline_judged(sets.family_of(i));
-                (j ? judged : unjudged).push_back(rays[i]);
-                (j ? judged_ref : unjudged_ref).push_back(reference[i]);
-            }
             size_t checked = 0;
             for (const AcceleratorEntry* entry : Registry::instance().entries()) {
                 const std::string why = unsupported_reason(entry->name, s.prims);
@@ -546,15 +578,20 @@ TEST_CASE("property: every accelerator equals linear on random scenes and rays",
                     CHECK(v.order_independent);
                     continue;
                 }
-                const Verdict v = check_one(entry->name, *inst.accel, s, judged, judged_ref);
-                INFO(v.report.summary());
-                CHECK(v.report.failures == 0);
-                const CheckReport other =
-                    check_rays(*inst.accel, s.prims, unjudged, unjudged_ref, 2);
-                if (other.failures)
-                    WARN(s.family << " seed " << s.seed << " " << entry->name << ": "
-                                  << other.failures << " of " << other.rays
-                                  << " rays of the unjudged families differ: " << other.summary());
+                // Baselines on every family, by the cross-check's classified comparison
+                // (compare_records: accel/api/compare.h rules and the exact referee): a
+                // classified difference is reported, an unexplained one fails. Judged per
+                // family, so that a failure names its family.
+                for (size_t f = 0; f < sets.families.size(); ++f) {
+                    const size_t first = sets.families[f].second;
+                    const size_t last =
+                        f + 1 < sets.families.size() ? sets.families[f + 1].second : rays.size();
+                    const BaselineJudgement j =
+                        judge_baseline(*inst.accel, s.prims, rays, reference, first, last);
+                    INFO("ray family " << sets.families[f].first << ": " << j.summary());
+                    CHECK(j.failures == 0);
+                    CHECK(j.contract_failures == 0);
+                }
             }
             CHECK(checked >= 2); // linear and at least one other accelerator took part
         });

@@ -422,6 +422,44 @@ class Checks:
         legend_plots = glob.glob(os.path.join(out, "plots", "scaling-soup-build*.png"))
         assert legend_plots, "no build scaling plot"
 
+    def test_caps_heatmap_skips_and_timings_are_said(self):
+        # A copy of the data where one pair was capped and had its heatmap skipped (as the
+        # matrix writes them), plus a timings.json: all three must be stated, with the values.
+        base = os.path.join(self.work, "capped")
+        shutil.copytree(self.data, base)
+        path = bench_files(base)[0]
+        raw = json.load(open(path))
+        pair = next(p for p in raw["accelbench"]["pairs"] if not p.get("skipped"))
+        cls = sorted(pair["check"])[0]
+        pair["caps"] = {"check_rays": {cls: 77}, "work_rays": {cls: 78}, "batch": 19,
+                        "pilot_work_per_ray": {cls: 123456.0}, "reason": "test"}
+        pair["heatmap"] = {"skipped": "work about 123456 per primary ray: test"}
+        raw["accelbench"]["config"]["work_budget"] = 30000000.0
+        raw["accelbench"]["config"]["min_capped_rays"] = 64
+        json.dump(raw, open(path, "w"))
+        stages = [{"stage": "benchmarked x", "seconds": 12.5, "cpu_seconds": 3.25,
+                   "resumed": False, "estimate": 1.0},
+                  {"stage": "cross-check", "seconds": 0.001, "cpu_seconds": 0.0,
+                   "resumed": True, "estimate": 2.0}]
+        json.dump({"quick": True, "stages": stages},
+                  open(os.path.join(base, "results", "timings.json"), "w"))
+        out = os.path.join(self.work, "capped-out")
+        run_report(base, out)
+        md = open(os.path.join(out, "report.md")).read()
+        line = next((ln for ln in md.split("\n") if ln.startswith("- %s: pre-check rays" %
+                                                                   pair["accel"])), None)
+        assert line, "capped pair %s not listed" % pair["accel"]
+        for text in ("pre-check rays %s 77" % cls, "work-count rays %s 78" % cls,
+                     "batches of 19 rays", "pilot work per ray %s 123456" % cls):
+            assert text in line, (text, line)
+        assert "work budget 30000000" in md
+        assert "%s: not drawn (work about 123456 per primary ray: test)" % pair["accel"] in md
+        cols, rows = parse_tables(md)["timings"]
+        assert rows == [["benchmarked x", "12.5", "3.25", "no"],
+                        ["cross-check", fmt(0.001), "0", "yes"]], rows
+        # The unmodified data has no caps and says none.
+        assert "Capped pairs" not in self.md
+
     def test_accuracy_section_equal_json(self):
         # A small accuracy JSON in the format of `accelbench accuracy --json` (docs/accuracy.md).
         def count(rays, n):

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 namespace accelbench {
@@ -119,6 +120,60 @@ bool tiny_direction(const Vec3f& d) {
     return std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)}) < 1e-20f;
 }
 
+/// Below Embree's FLT_LARGE 1.844e18 (HARD_CASES.md, facts about the baselines): the embree
+/// adapter turns a ray with an origin or direction component beyond 1e18 into a miss.
+constexpr double kBaselineLarge = 1e18;
+
+/// Two hits on different primitives that no tolerance rule explains, refereed exactly: the
+/// baseline's farther hit is a "leak" if the reference's primitive really is on the segment
+/// (else the reference is wrong); its nearer hit is a "false-hit" unless the referee finds its
+/// primitive on the segment before the reference's t (less the t tolerance), where the
+/// reference skipped a closer surface. nullptr without a referee or for non-triangles.
+const char* referee_two_hits(const PrimitiveSet& prims, const Ray& ray, const Hit& ref,
+                             const Hit& other, double tol_t) {
+    if (!g_referee) return nullptr;
+    if (other.t > ref.t) {
+        if (prims.kind(ref.prim) != PrimKind::Triangle) return nullptr;
+        return g_referee(ray, prims.triangle(ref.prim)) ? "leak" : "reference-wrong";
+    }
+    if (prims.kind(other.prim) != PrimKind::Triangle) return nullptr;
+    Ray before = ray;
+    before.tmax = float(double(ref.t) - tol_t);
+    if (!(before.tmax >= before.tmin)) return "false-hit";
+    return g_referee(before, prims.triangle(other.prim)) ? "reference-wrong" : "false-hit";
+}
+
+/// Distance from an edge within which a hit of primitive i at p counts as an edge case: the
+/// distance tolerance divided by |cos(ray, normal)| (floored at the grazing cosine), since
+/// the rounding of the ray's position along its direction moves the hit point within the
+/// surface by that factor for rays at small angles to it (the same conditioning as the t
+/// tolerance of the "grazing" class).
+double edge_tolerance(const PrimitiveSet& prims, uint32_t i, const Ray& ray, const Vec3d& p,
+                      double tol) {
+    return tol / std::max(abs_cosine(prims, i, ray, p), kGrazingCosine);
+}
+
+/// Whether our watertight kernel computes a finite t for triangle i but declines the hit
+/// because t does not exceed the kernel's own rounding-error bound (the conservative t test of
+/// intersect_triangle_watertight, pbrt-v3 sec. 3.9.6): an ill-conditioned, typically grazing
+/// hit that our accelerators do not report by design. The kernel writes t, u, v before that
+/// last test, so a false return with a finite t means exactly this.
+bool declined_by_t_bound(const PrimitiveSet& prims, uint32_t i, const Ray& ray) {
+    if (static_kind(prims.kind(i)) != PrimKind::Triangle ||
+        prims.triangle_test() != TriangleTest::Watertight)
+        return false;
+    const PreparedRay r(ray);
+    if (!r.valid) return false;
+    const TriangleData tri = prims.triangle_at(i, ray.time);
+    constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+    KernelHit k{nan, nan, nan};
+    return !intersect_triangle_watertight(r, tri.v0, tri.v1, tri.v2, k) && std::isfinite(k.t);
+}
+
+bool out_of_baseline_range(const Ray& ray) {
+    return std::max(max_abs(ray.origin), max_abs(ray.direction)) >= kBaselineLarge;
+}
+
 } // namespace
 
 ExactTriangleReferee exact_triangle_referee() {
@@ -227,9 +282,10 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
                 out.classification = "t-tolerance";
             else if (near_origin(ref.t) || near_origin(other.t))
                 out.classification = "near-origin";
-            else if (dt <= tol_t / std::max(abs_cosine(prims, ref.prim, ray, point_at(ray, ref.t)),
-                                            kGrazingCosine))
-                // t error grows as 1/|cos| for rays at small angles to the surface.
+            else if (const double c = abs_cosine(prims, ref.prim, ray, point_at(ray, ref.t));
+                     c < kGrazingCosine || dt <= tol_t / c)
+                // t error grows as 1/|cos| for rays at small angles to the surface, without
+                // bound below the grazing cosine (as for two primitives below).
                 out.classification = "grazing";
             else {
                 out.classification = "t-mismatch";
@@ -242,21 +298,31 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
             if (dt <= tol_t && distance_to_primitive(prims, other.prim, p_ref, ray.time) <= tol &&
                 distance_to_primitive(prims, ref.prim, p_other, ray.time) <= tol)
                 out.classification = "tie";
+            else if (std::fabs(double(std::min(ref.t, other.t)) - double(ray.tmin)) <= tol_t)
+                // The nearer hit lies at tmin: the other kernel's t for that primitive fell
+                // just below the closed interval, so it found the next surface.
+                out.classification = "interval-boundary";
             else if (near_origin(ref.t) || near_origin(other.t))
                 out.classification = "near-origin";
-            else if (other.t > ref.t &&
-                     distance_to_boundary(prims, ref.prim, p_ref, ray.time) <= tol)
+            else if (other.t > ref.t && distance_to_boundary(prims, ref.prim, p_ref, ray.time) <=
+                                            edge_tolerance(prims, ref.prim, ray, p_ref, tol))
                 out.classification = "edge-miss"; // leaked through an edge, hit what is behind
             else if (other.t < ref.t &&
-                     distance_to_boundary(prims, other.prim, p_other, ray.time) <= tol)
+                     distance_to_boundary(prims, other.prim, p_other, ray.time) <=
+                         edge_tolerance(prims, other.prim, ray, p_other, tol))
                 out.classification = "edge-hit";
             else if (abs_cosine(prims, ref.prim, ray, p_ref) < kGrazingCosine ||
                      abs_cosine(prims, other.prim, ray, p_other) < kGrazingCosine)
                 out.classification = "grazing";
+            else if (other.t < ref.t && declined_by_t_bound(prims, other.prim, ray))
+                out.classification = "t-bound"; // our kernel declines that hit (error bound)
+            else if (const char* c = referee_two_hits(prims, ray, ref, other, tol_t))
+                out.classification = c;
             else {
                 out.classification = "prim-mismatch";
                 out.failure = true;
             }
+            if (out.classification == "reference-wrong") out.failure = true;
         }
     } else {
         // One hit, one miss: tolerated for baselines only at an edge, grazing or near the origin.
@@ -264,8 +330,21 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
         const Vec3d p = point_at(ray, h.t);
         const double tol = distance_tolerance(prims, ray, h.t);
         const char* edge = ref.valid() ? "edge-miss" : "edge-hit";
-        if (distance_to_boundary(prims, h.prim, p, ray.time) <= tol)
+        // The exact referee is asked last: at an edge, at the ray's origin (a ray that starts
+        // on a surface) and at an end of the interval the float hit and the exact segment may
+        // disagree by rounding alone, which the tolerance rules accept.
+        if (distance_to_boundary(prims, h.prim, p, ray.time) <=
+            edge_tolerance(prims, h.prim, ray, p, tol))
             out.classification = edge; // our watertight kernel, too, rounds at edges
+        else if (near_origin(h.t))
+            out.classification = "near-origin";
+        else if (std::fabs(double(h.t) - double(ray.tmin)) <= tol / max_abs(ray.direction) ||
+                 std::fabs(double(h.t) - double(ray.tmax)) <= tol / max_abs(ray.direction))
+            out.classification = "interval-boundary"; // t at tmin or tmax: open vs closed
+        else if (!ref.valid() && declined_by_t_bound(prims, other.prim, ray))
+            out.classification = "t-bound"; // our kernel declines that hit (error bound)
+        else if (!exact && ref.valid() && out_of_baseline_range(ray))
+            out.classification = "out-of-range"; // the adapter refuses such rays (a miss)
         else if (ref.valid() && g_referee && prims.kind(ref.prim) == PrimKind::Triangle &&
                  !g_referee(ray, prims.triangle(ref.prim))) {
             // Away from any edge, the exact referee says the reference's hit is not there.
@@ -273,14 +352,18 @@ HitComparison compare_hits(const PrimitiveSet& prims, const Ray& ray, const Hit&
             out.failure = true;
         } else if (abs_cosine(prims, h.prim, ray, p) < kGrazingCosine)
             out.classification = "grazing";
-        else if (near_origin(h.t))
-            out.classification = "near-origin";
-        else if (std::fabs(double(h.t) - double(ray.tmin)) <= tol / max_abs(ray.direction) ||
-                 std::fabs(double(h.t) - double(ray.tmax)) <= tol / max_abs(ray.direction))
-            out.classification = "interval-boundary"; // t at tmin or tmax: open vs closed
         else if (tiny_direction(ray.direction))
             out.classification = "tiny-direction";
-        else {
+        else if (ref.valid() && g_referee && prims.kind(ref.prim) == PrimKind::Triangle)
+            out.classification = "leak"; // the referee confirmed the reference's hit (above)
+        else if (!ref.valid() && g_referee && prims.kind(other.prim) == PrimKind::Triangle) {
+            // The baseline hit what the reference missed: the referee decides who is wrong.
+            if (g_referee(ray, prims.triangle(other.prim))) {
+                out.classification = "reference-wrong";
+                out.failure = true;
+            } else
+                out.classification = "false-hit";
+        } else {
             out.classification = ref.valid() ? "hit-vs-miss" : "miss-vs-hit";
             out.failure = true;
         }
@@ -304,6 +387,16 @@ bool occluded_agrees(const PrimitiveSet& prims, bool exact, bool reference_hit, 
 }
 
 namespace {
+/// Whether the ray's point at parameter t lies within distance_tolerance of some primitive
+/// (O(N): only asked for the rare rays whose occlusion answers differ).
+bool touches_surface(const PrimitiveSet& prims, const Ray& ray, float t) {
+    const Vec3d p = point_at(ray, t);
+    const double tol = distance_tolerance(prims, ray, t);
+    for (uint32_t i = 0; i < prims.size(); ++i)
+        if (distance_to_primitive(prims, i, p, ray.time) <= tol) return true;
+    return false;
+}
+
 std::string describe_record(const HitRecord& r) {
     std::ostringstream out;
     if (!r.hit.valid())
@@ -326,8 +419,23 @@ Comparison compare_records(const PrimitiveSet& prims, const Ray& ray, const HitR
     // A baseline's any-hit answer may differ where its closest hit is itself a classified
     // deviation (an edge, a tie, a grazing ray): reported with that class, not failed.
     const bool occ_explained = occ_ok || (!exact && !h.failure && h.classification != "identical");
+    // A baseline's any-hit answer may also differ from both closest hits where the segment
+    // starts or ends on a surface: there its segment predicate and its closest-hit query decide
+    // a touching contact by rounding (CGAL's inexact kernel; HARD_CASES.md's rule for rays that
+    // start on a surface, and the closed-interval ends).
+    std::string occ_class;
+    if (!occ_ok && !exact && !h.failure) {
+        if (touches_surface(prims, ray, ray.tmin))
+            occ_class = "occluded-near-origin";
+        else if (std::isfinite(ray.tmax) && touches_surface(prims, ray, ray.tmax))
+            occ_class = "occluded-interval-boundary";
+    }
     c.kind = h.failure || occ_explained ? h.classification : "occluded-mismatch";
     c.verdict = (h.failure || !occ_explained) ? Comparison::Failure : Comparison::Classified;
+    if (!occ_class.empty()) {
+        c.kind = occ_class;
+        c.verdict = Comparison::Classified;
+    }
     if (h.classification == "identical" && occ_ok) c.kind = "occluded-deviation";
     c.detail = "reference: " + describe_record(reference) + "; other: " + describe_record(other);
     return c;

@@ -33,7 +33,15 @@ double distance_to_boundary(const PrimitiveSet& prims, uint32_t i, const Vec3d& 
 /// Outcome of comparing one ray's hit with the reference's.
 struct HitComparison {
     /// "identical", or a tolerated class ("tie", "t-tolerance", "grazing", "near-origin",
-    /// "edge-miss", "edge-hit", "interval-boundary", "tiny-direction"), or a failure class
+    /// "edge-miss", "edge-hit", "interval-boundary", "tiny-direction", "out-of-range": a
+    /// baseline's miss for a ray with a component beyond 1e18, which the embree adapter refuses
+    /// since Embree aborts beyond FLT_LARGE 1.844e18; "leak": the baseline missed or passed a
+    /// primitive the exact referee puts on the segment; "false-hit": the baseline's hit the
+    /// referee does not confirm; "t-bound": the baseline's hit on a triangle whose t our
+    /// watertight kernel computes but declines as within its own rounding-error bound, an
+    /// ill-conditioned, typically grazing hit; the reference then reports what lies behind or
+    /// a miss), or a
+    /// failure class
     /// ("prim-mismatch", "t-mismatch", "uv-mismatch", "hit-vs-miss", "miss-vs-hit",
     /// "reference-wrong").
     std::string classification;
@@ -66,7 +74,10 @@ struct Comparison {
     std::string kind = "identical"; ///< compare_hits' classification, or "occluded-mismatch"
     std::string detail;             ///< both records, printed exactly
 };
-/// compare_hits on the closest hits plus occluded_agrees on the occlusion answers.
+/// compare_hits on the closest hits plus occluded_agrees on the occlusion answers. A
+/// baseline's occluded() that differs from both closest hits is classified, not failed, where
+/// the segment starts ("occluded-near-origin") or ends ("occluded-interval-boundary") within
+/// distance_tolerance of a primitive: a touching contact that rounding decides.
 Comparison compare_records(const PrimitiveSet& prims, const Ray& ray, const HitRecord& reference,
                            const HitRecord& other, bool exact);
 

@@ -67,33 +67,30 @@ bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, floa
             count.step();
             float s_o, inv;
             tree.plane(idx, r, s_o, inv);
-            float b_lo = e.tn, b_hi = e.tf, a_lo = e.tn, a_hi = e.tf;
-            clip_below(s_o, inv, pad, b_lo, b_hi);
-            clip_above(s_o, inv, pad, a_lo, a_hi);
-            const bool visit_b = b_lo <= b_hi && b_lo <= r.ray.tmax;
-            const bool visit_a = a_lo <= a_hi && a_lo <= r.ray.tmax;
+            // Near child first: "below" when the ray moves towards "above" (s grows along the
+            // ray). The near child keeps the entry t and ends where the ray leaves its
+            // thickened half-space; the far one starts where the ray enters its own. These are
+            // clip_below / clip_above with the sign test hoisted (same bounds, same NaN rule).
+            const bool towards_above = !std::signbit(inv);
+            const float t_b = (pad - s_o) * inv;  // boundary s = +pad of "below"
+            const float t_a = (-pad - s_o) * inv; // boundary s = -pad of "above"
+            const float t_exit = towards_above ? t_b : t_a;
+            const float t_enter = towards_above ? t_a : t_b;
             const uint32_t below = idx + 1, above = tree.above(idx);
-            if (visit_b && visit_a) {
-                // Below first when the ray moves towards "above" (s grows along the ray).
-                if (!std::signbit(inv)) {
-                    stack[top++] = {above, a_lo, a_hi};
-                    idx = below;
-                    e.tn = b_lo;
-                    e.tf = b_hi;
-                } else {
-                    stack[top++] = {below, b_lo, b_hi};
-                    idx = above;
-                    e.tn = a_lo;
-                    e.tf = a_hi;
-                }
-            } else if (visit_b) {
-                idx = below;
-                e.tn = b_lo;
-                e.tf = b_hi;
-            } else if (visit_a) {
-                idx = above;
-                e.tn = a_lo;
-                e.tf = a_hi;
+            const uint32_t near = towards_above ? below : above;
+            const uint32_t far = towards_above ? above : below;
+            const float near_hi = t_exit < e.tf ? t_exit : e.tf;
+            const float far_lo = t_enter > e.tn ? t_enter : e.tn;
+            // e.tn <= tmax holds here (checked when popped; tmax only shrinks in leaves).
+            const bool visit_near = e.tn <= near_hi;
+            const bool visit_far = far_lo <= e.tf && far_lo <= r.ray.tmax;
+            if (visit_near) {
+                if (visit_far) stack[top++] = {far, far_lo, e.tf};
+                idx = near;
+                e.tf = near_hi;
+            } else if (visit_far) {
+                idx = far;
+                e.tn = far_lo;
             } else {
                 alive = false;
                 break;

@@ -56,6 +56,10 @@ struct GenericPrims {
     bool occluded(uint32_t slot, const PreparedRay& r) const {
         return prims->occluded(indices[slot], r);
     }
+    /// Prefetch what visiting `node` reads first: its children pair (inner nodes only).
+    void prefetch(const bvh::Node* nodes, const bvh::Node& node) const {
+        if (!node.is_leaf()) __builtin_prefetch(&nodes[node.index]);
+    }
 };
 
 /// Candidate tests for a set of static triangles only, triangle test fixed at compile time,
@@ -69,6 +73,13 @@ template <TriangleTest kTest> struct TrianglePrims {
     }
     bool occluded(uint32_t slot, const PreparedRay& r) const {
         return PrimitiveSet::occluded_triangle<kTest>(triangles[slot], r);
+    }
+    /// Prefetch what visiting `node` reads first: its children pair or its first triangles.
+    void prefetch(const bvh::Node* nodes, const bvh::Node& node) const {
+        if (node.is_leaf())
+            __builtin_prefetch(&triangles[node.index]);
+        else
+            __builtin_prefetch(&nodes[node.index]);
     }
 };
 
@@ -215,6 +226,10 @@ private:
             } else {
                 count.step();
                 const uint32_t left = node.index;
+                // The children's line is being loaded anyway: start loading what each of them
+                // reads when visited (grandchildren pair or leaf triangles), one level ahead.
+                prims.prefetch(nodes, nodes[left]);
+                prims.prefetch(nodes, nodes[left + 1]);
                 float t_left = 0.0f, t_right = 0.0f;
                 const bool hit_left =
                     slab_test<kConservative>(slab, nodes[left].bounds, tnear, tfar, t_left);
@@ -226,7 +241,8 @@ private:
                         right_first = slab.negative[node.axis()];
                     else
                         right_first = t_right < t_left;
-                    stack[top++] = right_first ? Entry{left, t_left} : Entry{left + 1, t_right};
+                    const uint32_t far = right_first ? left : left + 1;
+                    stack[top++] = Entry{far, right_first ? t_left : t_right};
                     current = right_first ? left + 1 : left;
                     continue;
                 }

@@ -49,12 +49,15 @@ class TreeBuilder {
 public:
     TreeBuilder(const PrimitiveSet& prims, const BuildOptions& options) : m_options(options) {
         m_refs.resize(prims.size());
-        for (uint32_t i = 0; i < prims.size(); ++i)
-            m_refs[i] = Ref{prims.bounds(i).lo, i, prims.bounds(i).hi};
+        for (uint32_t i = 0; i < prims.size(); ++i) {
+            const Bounds3f& b = prims.bounds(i);
+            m_refs[i] = Ref{b.lo, i, b.hi};
+        }
         if (options.builder == Builder::SahBinned) {
             m_bin_bounds.resize(3 * size_t(options.bins));
             m_bin_counts.resize(3 * size_t(options.bins));
             m_right_area.resize(size_t(options.bins));
+            m_full_bins.resize(size_t(options.bins));
         }
     }
 
@@ -208,23 +211,32 @@ private:
             if (!active[axis]) continue;
             const Bounds3f* bin_bounds = &m_bin_bounds[size_t(axis * bins)];
             const uint32_t* bin_counts = &m_bin_counts[size_t(axis * bins)];
+            // Only boundaries right after a non-empty bin are evaluated: all boundaries between
+            // two consecutive non-empty bins give the same two sides (empty bins have empty
+            // boxes), hence bit-identical costs, and the full scan (strict <) would pick the
+            // first of them, the one right after the non-empty bin. So the tree is the same as
+            // with the scan over every bin, but a small node (most nodes have fewer primitives
+            // than bins) costs O(n) instead of O(bins) area evaluations.
+            int* full = m_full_bins.data();
+            int full_count = 0;
+            for (int b = 0; b < bins; ++b)
+                if (bin_counts[b] != 0) full[full_count++] = b;
             Bounds3f right;
-            for (int b = bins - 1; b > 0; --b) {
-                right.extend(bin_bounds[b]);
-                m_right_area[size_t(b)] = area(right);
+            for (int j = full_count - 1; j > 0; --j) {
+                right.extend(bin_bounds[full[j]]);
+                m_right_area[size_t(j)] = area(right);
             }
             Bounds3f left;
             uint32_t left_count = 0;
-            for (int b = 0; b < bins - 1; ++b) {
-                left.extend(bin_bounds[b]);
-                left_count += bin_counts[b];
-                if (left_count == 0 || left_count == n) continue;
+            for (int j = 0; j + 1 < full_count; ++j) {
+                left.extend(bin_bounds[full[j]]);
+                left_count += bin_counts[full[j]];
                 const double sum =
-                    area(left) * left_count + m_right_area[size_t(b + 1)] * (n - left_count);
+                    area(left) * left_count + m_right_area[size_t(j + 1)] * (n - left_count);
                 if (sum < best_sum) {
                     best_sum = sum;
                     best_axis = axis;
-                    best_bin = b;
+                    best_bin = full[j];
                 }
             }
         }
@@ -318,6 +330,7 @@ private:
     std::vector<Bounds3f> m_bin_bounds; ///< bins of axis a at [a * bins, (a + 1) * bins)
     std::vector<uint32_t> m_bin_counts;
     std::vector<double> m_right_area;
+    std::vector<int> m_full_bins; ///< non-empty bins of one axis, ascending (sah-binned)
 };
 
 } // namespace

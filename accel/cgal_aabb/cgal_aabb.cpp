@@ -116,6 +116,15 @@ public:
             return intersect(r, hit);
         }
         const Point from = r.ray.tmin == 0.0f ? o : o + double(r.ray.tmin) * d;
+        if (double(r.ray.tmax) >= clip) {
+            // The segment would leave the scene: ask with the very Ray_3 query intersect()
+            // gives first_intersection. CGAL's ray-triangle construction runs the same
+            // orientation predicates as its ray-triangle do_intersect, so the two queries agree
+            // even where Simple_cartesian's inexact predicates decide arbitrarily (a ray that
+            // starts on a triangle: the segment and the ray predicates there disagreed with
+            // each other, issue #5).
+            return m_tree.do_intersect(Ray3(from, query_direction(r.ray.direction)));
+        }
         return m_tree.do_intersect(Segment(from, o + tmax * d));
     }
 

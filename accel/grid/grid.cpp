@@ -1,6 +1,7 @@
 /// `grid`: uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987). See README.md.
 #include "accel/grid/grid.h"
 #include "accel/api/prune_window.h"
+#include "accel/grid/triangle_box.h"
 
 #include "core/errors.h"
 
@@ -38,33 +39,6 @@ struct Mailbox {
         return false;
     }
 };
-
-/// Akenine-Moller, "Fast 3D triangle-box overlap testing" (JGT 2001): separating axis test in
-/// double precision. `lo`/`hi` is the (already enlarged) box. Degenerate triangles give zero
-/// axes, which never separate, so the test only errs on the side of overlap.
-bool triangle_box_overlap(const TriangleData& tri, const Vec3d& lo, const Vec3d& hi) {
-    const Vec3d c = 0.5 * (lo + hi), h = 0.5 * (hi - lo);
-    const Vec3d v[3] = {Vec3d(tri.v0) - c, Vec3d(tri.v1) - c, Vec3d(tri.v2) - c};
-    for (int a = 0; a < 3; ++a) {
-        const double mn = std::min({v[0][a], v[1][a], v[2][a]});
-        const double mx = std::max({v[0][a], v[1][a], v[2][a]});
-        if (mn > h[a] || mx < -h[a]) return false;
-    }
-    const Vec3d e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
-    auto separated = [&](const Vec3d& axis_v) {
-        const double p0 = glm::dot(axis_v, v[0]), p1 = glm::dot(axis_v, v[1]),
-                     p2 = glm::dot(axis_v, v[2]);
-        const double r =
-            h.x * std::fabs(axis_v.x) + h.y * std::fabs(axis_v.y) + h.z * std::fabs(axis_v.z);
-        return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
-    };
-    for (int i = 0; i < 3; ++i) {
-        if (separated(Vec3d(0.0, -e[i].z, e[i].y))) return false; // x cross e
-        if (separated(Vec3d(e[i].z, 0.0, -e[i].x))) return false; // y cross e
-        if (separated(Vec3d(-e[i].y, e[i].x, 0.0))) return false; // z cross e
-    }
-    return !separated(glm::cross(e[0], e[1])); // triangle plane
-}
 
 /// Parses "0", "N" or "NXxNYxNZ"; throws UsageError otherwise.
 std::array<uint32_t, 3> parse_resolution(const std::string& s) {
@@ -132,8 +106,11 @@ void GridAccel::choose_resolution(const PrimitiveSet& prims) {
         m_res[a] = uint32_t(std::clamp(n, 1.0, double(kMaxAxisCells)));
     }
     // Large overlapping primitives (10^4 copies of one triangle) would put every primitive in
-    // most cells: halve the resolution while the estimated references exceed
-    // kMaxRefsPerPrim per primitive plus one per cell, so memory stays bounded.
+    // most cells: shrink the resolution while the estimated references exceed
+    // kMaxRefsPerPrim per primitive plus one per cell, so memory stays bounded. The estimate is
+    // the expected count for a box at a random position (extent/cell + 1 cells per axis): the
+    // worst case (+2) made a random soup of cell-sized triangles lose 4/5 of its resolution
+    // on each axis. Steps of 3/4 keep the final resolution close to the largest that fits.
     constexpr double kMaxRefsPerPrim = 16.0;
     for (;;) {
         double refs = 0.0;
@@ -142,14 +119,14 @@ void GridAccel::choose_resolution(const PrimitiveSet& prims) {
             double cells = 1.0;
             for (int a = 0; a < 3; ++a) {
                 const double cell = ext[a] > 0.0f ? double(ext[a]) / double(m_res[a]) : 1.0;
-                cells *= std::min(double(m_res[a]), std::floor(double(e[a]) / cell) + 2.0);
+                cells *= std::min(double(m_res[a]), double(e[a]) / cell + 1.0);
             }
             refs += cells;
         }
         const double cells_total = double(m_res[0]) * double(m_res[1]) * double(m_res[2]);
         if (refs <= kMaxRefsPerPrim * double(prims.size()) + cells_total) break;
         if (m_res[0] == 1 && m_res[1] == 1 && m_res[2] == 1) break;
-        for (auto& r : m_res) r = std::max(1u, r / 2);
+        for (auto& r : m_res) r = std::max(1u, uint32_t(double(r) * 0.75));
     }
 }
 
@@ -318,18 +295,26 @@ template <class Visit> void GridAccel::walk(PreparedRay& r, Visit&& visit) const
         }
         cell[a] = i;
     }
+    // The linear cell index moves by a fixed stride per step on each axis; `out` is the cell
+    // coordinate that leaves the grid, so one compare ends the walk.
+    const int64_t stride[3] = {int64_t(step[0]), int64_t(step[1]) * n[0],
+                               int64_t(step[2]) * n[0] * n[1]};
+    const int32_t out[3] = {step[0] > 0 ? n[0] : -1, step[1] > 0 ? n[1] : -1,
+                            step[2] > 0 ? n[2] : -1};
+    // The plane crossed next on each axis is planes[cell + plane_offset].
+    const int32_t plane_offset[3] = {step[0] > 0, step[1] > 0, step[2] > 0};
+    int64_t index = (int64_t(cell[2]) * n[1] + cell[1]) * n[0] + cell[0];
     const uint32_t max_steps = m_res[0] + m_res[1] + m_res[2] + 3;
     for (uint32_t s = 0; s < max_steps; ++s) {
         const int a = t_next[0] <= t_next[1] ? (t_next[0] <= t_next[2] ? 0 : 2)
                                              : (t_next[1] <= t_next[2] ? 1 : 2);
         const float t_exit = t_next[a];
-        const size_t index =
-            (size_t(cell[2]) * m_res[1] + size_t(cell[1])) * m_res[0] + size_t(cell[0]);
-        if (!visit(index, cell, t_exit)) return;
+        if (!visit(size_t(index), cell, t_exit)) return;
         if (!(t_exit < kInf)) return; // never leaves this cell
         cell[a] += step[a];
-        if (cell[a] < 0 || cell[a] >= n[a]) return;
-        const float pj = m_planes[a][size_t(step[a] > 0 ? cell[a] + 1 : cell[a])];
+        if (cell[a] == out[a]) return;
+        index += stride[a];
+        const float pj = m_planes[a][size_t(cell[a] + plane_offset[a])];
         t_next[a] = (pj - r.ray.origin[a]) / r.ray.direction[a];
     }
 }
@@ -419,7 +404,7 @@ AccelInfo GridAccel::info() const {
 ACCELBENCH_REGISTER_ACCELERATOR(
     GridAccel, "grid", "uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987)",
     kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
-    {{"lambda", "3", "density: about lambda*N^(1/3) cells along the longest axis (> 0)"},
+    {{"lambda", "1.5", "density: about lambda*N^(1/3) cells along the longest axis (> 0)"},
      {"resolution", "0", "cells per axis: 0 = use lambda, N, or NXxNYxNZ"},
      {"insert", "bbox",
       "bbox = every cell the primitive's box overlaps; exact = triangle-box "

@@ -42,7 +42,7 @@ private:
     std::array<uint32_t, 2> cell_range(int axis, float x0, float x1) const;
 
     // Parameters.
-    double m_lambda = 3.0;
+    double m_lambda = 1.5;
     std::array<uint32_t, 3> m_requested{0, 0, 0}; ///< explicit resolution; 0 = use lambda
     bool m_exact_insert = false;
     bool m_mailbox = true;

@@ -170,10 +170,13 @@ public:
                 m_scene_abs =
                     std::max({m_scene_abs, std::fabs(m_bounds.lo[a]), std::fabs(m_bounds.hi[a])});
         }
-        m_max_depth = m_max_depth_param > 0
-                          ? m_max_depth_param
-                          : std::min(kMaxDepthLimit,
-                                     int(std::lround(8.0 + 1.3 * std::log2(std::max(1u, n)))));
+        // Default cap 8 + log2 N, shallower than Havran's 8 + 1.3 log2 N: on the bunny and the
+        // conference room the levels below it only multiplied references (5.0 -> 3.0 per
+        // primitive), memory and build time, with the same steps and tests per ray (README).
+        m_max_depth =
+            m_max_depth_param > 0
+                ? m_max_depth_param
+                : std::min(kMaxDepthLimit, int(std::lround(8.0 + std::log2(std::max(1u, n)))));
         m_max_bytes = m_max_mb * 1024.0 * 1024.0;
         m_root_area = box_area(m_bounds);
         m_side.assign(n, kBoth);
@@ -514,7 +517,7 @@ ACCELBENCH_REGISTER_ACCELERATOR(
     kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
     {{"ct", "1", "traversal cost C_T of the SAH"},
      {"ci", "1.5", "intersection cost C_I of the SAH"},
-     {"max_depth", "0", "depth cap; 0 = 8 + 1.3 log2 N (Havran), at most 60"},
+     {"max_depth", "0", "depth cap; 0 = 8 + log2 N, at most 60"},
      {"leaf_size", "1", "make a leaf at or below this many primitives"},
      {"empty_bonus", "0.8", "SAH factor lambda for splits with an empty side (1 = no bonus)"},
      {"max_mb", "4096", "memory cap in MiB for nodes and references; exceeding it throws"}});

@@ -4,6 +4,7 @@
 /// zero direction components need no special octant. See README.md.
 #include "accel/api/registry.h"
 #include "accel/api/traversal_leaf.h"
+#include "accel/grid/triangle_box.h"
 
 #include "core/errors.h"
 
@@ -26,6 +27,10 @@ constexpr double kMarginScale = 1.0 / 262144.0; // 2^-18
 /// refused (duplicated or huge primitives: splitting only multiplies them).
 constexpr size_t kMaxRefGrowth = 4;
 constexpr uint32_t kInner = 0xffffffffu;
+/// Root cube side relative to the longest extent, and the share of the padding put below the
+/// bounds (both deliberately far from dyadic fractions; see build()).
+constexpr float kRootGrowth = 1.0f + 1.0f / 23.0f;
+constexpr float kRootLowShare = 0.381966f;
 
 /// Inner node: `first` is the index of its 8 consecutive children (bit a of the child index
 /// set = upper half on axis a). Leaf: `count` references starting at m_leaf[first].
@@ -105,10 +110,26 @@ public:
             magnitude = std::max({magnitude, std::fabs(m_bounds.lo[a]), std::fabs(m_bounds.hi[a])});
         float side = std::max({ext.x, ext.y, ext.z, magnitude * (1.0f / 1048576.0f)});
         if (!(side > 0.0f)) side = 1.0f; // everything at the origin
-        const Vec3f center = m_bounds.center();
+        // The cube is a little larger than the bounds and placed off-centre by a non-dyadic
+        // fraction: scenes built on a dyadic lattice (the Sierpinski spd:tetra, boxes
+        // snapped to a power-of-two grid) would otherwise have their faces exactly on the
+        // mid planes at every level, and the closed, margin-enlarged insertion puts each such
+        // primitive into the nodes on both sides (on tetra this halved the tests per ray).
+        const float grown = side * kRootGrowth;
+        bool finite = true;
         for (int a = 0; a < 3; ++a) {
-            m_root.lo[a] = std::min(m_bounds.lo[a], center[a] - 0.5f * side);
-            m_root.hi[a] = std::max(m_bounds.hi[a], center[a] + 0.5f * side);
+            const float pad = grown - ext[a];
+            m_root.lo[a] = std::min(m_bounds.lo[a], m_bounds.lo[a] - pad * kRootLowShare);
+            m_root.hi[a] = std::max(m_bounds.hi[a], m_root.lo[a] + grown);
+            finite = finite && std::isfinite(m_root.lo[a]) && std::isfinite(m_root.hi[a]);
+        }
+        if (!finite) {
+            // Coordinates near the float range: the centred cube of the plain side.
+            const Vec3f center = m_bounds.center();
+            for (int a = 0; a < 3; ++a) {
+                m_root.lo[a] = std::min(m_bounds.lo[a], center[a] - 0.5f * side);
+                m_root.hi[a] = std::max(m_bounds.hi[a], center[a] + 0.5f * side);
+            }
         }
         m_margin = float(double(std::max(magnitude, side)) * kMarginScale);
         m_cap_bytes = m_max_mb * 1048576.0;
@@ -179,6 +200,13 @@ private:
         check_memory();
     }
 
+    /// Conservative: true if triangle `prim` may touch `box` enlarged by the margin.
+    bool triangle_overlaps(uint32_t prim, const Bounds3f& box) const {
+        const double m = m_margin;
+        const Vec3d lo = Vec3d(box.lo) - Vec3d(m), hi = Vec3d(box.hi) + Vec3d(m);
+        return triangle_box_overlap(m_prims->triangle(prim), lo, hi);
+    }
+
     void build_node(uint32_t node, const Bounds3f& box, std::vector<uint32_t>& items,
                     uint32_t depth) {
         m_depth = std::max(m_depth, depth);
@@ -194,8 +222,16 @@ private:
                 if (b.lo[a] - m_margin <= mid[a]) lower |= 1 << a;
                 if (b.hi[a] + m_margin >= mid[a]) upper |= 1 << a;
             }
-            for (int c = 0; c < 8; ++c)
-                if ((c & upper) == c && ((~c & 7) & lower) == (~c & 7)) lists[c].push_back(prim);
+            const bool exact = m_prims->kind(prim) == PrimKind::Triangle;
+            for (int c = 0; c < 8; ++c) {
+                if ((c & upper) != c || ((~c & 7) & lower) != (~c & 7)) continue;
+                // Static triangles also pass the separating-axis test against the child box
+                // enlarged by the margin (as grid:insert=exact): a long slanted triangle no
+                // longer goes to every child its box touches. Conservative, so no child that
+                // the triangle touches loses it.
+                if (exact && !triangle_overlaps(prim, child_box(box, mid, c))) continue;
+                lists[c].push_back(prim);
+            }
         }
         size_t full = 0, total = 0;
         for (const auto& l : lists) {

@@ -44,3 +44,11 @@ add_test(NAME report
                  --data ${CMAKE_CURRENT_SOURCE_DIR}/data)
 set_tests_properties(report PROPERTIES LABELS unit TIMEOUT 300
                      ENVIRONMENT "MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
+
+# The benchmark matrix's caps, names and reused builds, through the real binary.
+if(TARGET accelbench AND TARGET accel_linear AND TARGET accel_bvh)
+  add_test(NAME report_bench
+           COMMAND "${report_python}" ${CMAKE_CURRENT_SOURCE_DIR}/../test_report_bench.py
+                   $<TARGET_FILE:accelbench>)
+  set_tests_properties(report_bench PROPERTIES LABELS unit TIMEOUT 300)
+endif()

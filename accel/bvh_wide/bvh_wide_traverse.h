@@ -1,0 +1,215 @@
+#pragma once
+/// Internal to accel/bvh_wide: the traversal, a template over the box-test policy (scalar or
+/// AVX2). Included by exactly one translation unit per ISA; everything here has internal
+/// linkage (anonymous namespace) so the AVX2 instantiations can never be picked by the linker
+/// for the scalar ones. Define BVH_WIDE_QUERY_ATTR before including to decorate the entry
+/// points (the AVX2 unit flattens them so no shared inline function is emitted with AVX2 code).
+#include "accel/api/prune_window.h"
+#include "accel/bvh/bvh_tree.h"
+#include "accel/bvh_wide/bvh_wide_node.h"
+
+#include <algorithm>
+
+#ifndef BVH_WIDE_QUERY_ATTR
+#define BVH_WIDE_QUERY_ATTR
+#endif
+
+namespace accelbench::bvh_wide {
+namespace { // NOLINT(cert-dcl59-cpp): one copy per ISA translation unit, on purpose
+
+/// The far-distance enlargement of intersect_box<true> (core/intersect.h), same float value.
+constexpr float kFarScale = 1.0f + 2.0f * gamma_bound(3);
+
+/// Stack bound: the wide tree is never deeper than the binary one (bvh::kStackSize levels) and
+/// each level leaves at most kWidth - 1 entries behind.
+constexpr uint32_t kStackCapacity = bvh::kStackSize * (kWidth - 1) + kWidth;
+
+/// Per-ray slab constants: which box row is the near plane on each axis (hi when the
+/// direction is negative, as intersect_box swaps), so no per-box swap is needed.
+struct SlabRows {
+    int near[3], far[3];
+    explicit SlabRows(const PreparedRay& r) {
+        for (int a = 0; a < 3; ++a) {
+            const bool negative = r.inv_dir[a] < 0.0f;
+            near[a] = negative ? 3 + a : a;
+            far[a] = negative ? a : 3 + a;
+        }
+    }
+};
+
+/// Leaf tests through PrimitiveSet::intersect/occluded: any primitive kind, motion.
+struct GenericPrims {
+    const PrimitiveSet* prims;
+    const uint32_t* indices;
+    GenericPrims(const View& v, const PreparedRay&) : prims(v.prims), indices(v.indices) {}
+    bool closest(uint32_t first, uint32_t count, PreparedRay& r, Hit& hit) const {
+        bool found = false;
+        for (uint32_t k = first; k < first + count; ++k)
+            found |= prims->intersect(indices[k], r, hit);
+        return found;
+    }
+    bool any(uint32_t first, uint32_t count, const PreparedRay& r) const {
+        for (uint32_t k = first; k < first + count; ++k)
+            if (prims->occluded(indices[k], r)) return true;
+        return false;
+    }
+};
+
+/// Leaf tests over static triangles in SoA groups of kGroup (leaf order, packed). With the
+/// watertight test, the ISA's sign filter (Box::Filter) first discards the lanes that are certainly
+/// misses (it performs exactly the float operations of intersect_triangle_watertight up to its sign
+/// test, and rejects a lane only where that test returns false with no zero or non-finite edge
+/// function); every other lane goes through PrimitiveSet::intersect_triangle<kTest> /
+/// occluded_triangle<kTest> on the bit-exact triangle, which decides t, u, v and the tie.
+template <class Box, TriangleTest kTest> struct TrianglePrims {
+    const TriangleGroup* groups;
+    const uint32_t* indices;
+    bool filter;
+    typename Box::Filter sign;
+    TrianglePrims(const View& v, const PreparedRay& r)
+        : groups(v.groups), indices(v.indices),
+          filter(v.filter && kTest == TriangleTest::Watertight), sign(r) {}
+    uint32_t candidates(const TriangleGroup& g, uint32_t lanes) const {
+        return filter ? sign.candidates(g) & lanes : lanes;
+    }
+    /// Slots [first, first + count) of a leaf: slot s is lane s % kGroup of group s / kGroup
+    /// (leaves are packed without padding, so a leaf may start or end inside a group).
+    template <class F>
+    [[gnu::always_inline]] bool each(uint32_t first, uint32_t count, F&& f) const {
+        const uint32_t end = first + count;
+        for (uint32_t s = first; s < end;) {
+            const uint32_t base = s / kGroup * kGroup, lane0 = s - base;
+            const uint32_t n = std::min(end - s, kGroup - lane0);
+            uint32_t m = candidates(groups[base / kGroup], ((1u << n) - 1u) << lane0);
+            while (m) {
+                const uint32_t lane = uint32_t(__builtin_ctz(m));
+                m &= m - 1;
+                if (f(base + lane, groups[base / kGroup].triangle(lane))) return true;
+            }
+            s += n;
+        }
+        return false;
+    }
+    bool closest(uint32_t first, uint32_t count, PreparedRay& r, Hit& hit) const {
+        bool found = false;
+        each(first, count, [&](uint32_t slot, const TriangleData& t) {
+            found |= PrimitiveSet::intersect_triangle<kTest>(indices[slot], t, r, hit);
+            return false;
+        });
+        return found;
+    }
+    bool any(uint32_t first, uint32_t count, const PreparedRay& r) const {
+        return each(first, count, [&](uint32_t, const TriangleData& t) {
+            return PrimitiveSet::occluded_triangle<kTest>(t, r);
+        });
+    }
+};
+
+/// Closest hit (kAnyHit false) or any hit. All kWidth child boxes of a node are tested at once
+/// by Box::test (mask of hit lanes, entry distances); the hit children are pushed with their
+/// entry distance, farthest first, so the nearest is popped next (near-first order); a popped
+/// entry whose distance is beyond the current (widened, closed) interval is skipped. With
+/// View::near_first false (order=lane) the hit children are pushed in lane order instead. Any
+/// hit: always lane order (sorting measured slower), no re-check, first hit returns.
+template <class Box, bool kStats, bool kAnyHit, class Prims>
+[[gnu::always_inline]] inline bool traverse(const View& v, PreparedRay& r, Hit* hit,
+                                            TraversalStats* stats) {
+    const StatsCounter<kStats> count{stats};
+    const Prims prims(v, r);
+    const typename Box::Ray ray(r);
+    const PruneWindow window(r, v.scene_scale);
+    const float tnear = window.lower(r.ray.tmin);
+    float tfar = window.upper(r.ray.tmax);
+
+    struct Entry {
+        uint32_t child;
+        uint32_t count; ///< 0: inner node
+        float t;
+    };
+    Entry stack[kStackCapacity];
+    uint32_t top = 0;
+    stack[top++] = Entry{0, 0, tnear};
+    bool found = false;
+    while (top != 0) {
+        const Entry e = stack[--top];
+        if constexpr (!kAnyHit)
+            if (e.t > tfar) continue;
+        if (e.count != 0) {
+            count.leaf();
+            count.test(e.count);
+            if constexpr (kAnyHit) {
+                if (prims.any(e.child, e.count, r)) return true;
+            } else if (prims.closest(e.child, e.count, r, *hit)) {
+                found = true;
+                tfar = window.upper(r.ray.tmax);
+            }
+            continue;
+        }
+        count.step();
+        const Node& node = v.nodes[e.child];
+        alignas(32) float t_entry[kWidth];
+        uint32_t mask = Box::test(ray, node, tnear, tfar, t_entry);
+        if (mask == 0) continue;
+        if (kAnyHit || !v.near_first) {
+            // Any hit, or order=lane: the children are popped last lane first. (Sorting
+            // measured slower for occlusion: README.md.)
+            while (mask) {
+                const int k = __builtin_ctz(mask);
+                mask &= mask - 1;
+                stack[top++] = Entry{node.child[k], node.count[k], t_entry[k]};
+            }
+            continue;
+        }
+        // Insertion of each hit child into the stack top, keeping the new entries sorted by
+        // decreasing entry distance (nearest on top). Ties keep lane order.
+        const uint32_t base = top;
+        while (mask) {
+            const int k = __builtin_ctz(mask);
+            mask &= mask - 1;
+            const Entry n{node.child[k], node.count[k], t_entry[k]};
+            uint32_t j = top++;
+            while (j > base && stack[j - 1].t < n.t) {
+                stack[j] = stack[j - 1];
+                --j;
+            }
+            stack[j] = n;
+        }
+    }
+    return found;
+}
+
+/// One entry point per (any hit, statistics, leaf mode).
+template <class Box, bool kAnyHit, bool kStats, LeafMode kMode>
+BVH_WIDE_QUERY_ATTR bool query(const View& v, PreparedRay& r, Hit* hit, TraversalStats* stats) {
+    if constexpr (kMode == LeafMode::Generic)
+        return traverse<Box, kStats, kAnyHit, GenericPrims>(v, r, hit, stats);
+    else if constexpr (kMode == LeafMode::Watertight)
+        return traverse<Box, kStats, kAnyHit, TrianglePrims<Box, TriangleTest::Watertight>>(
+            v, r, hit, stats);
+    else if constexpr (kMode == LeafMode::MollerTrumbore)
+        return traverse<Box, kStats, kAnyHit, TrianglePrims<Box, TriangleTest::MollerTrumbore>>(
+            v, r, hit, stats);
+    else
+        return traverse<Box, kStats, kAnyHit, TrianglePrims<Box, TriangleTest::Double>>(v, r, hit,
+                                                                                        stats);
+}
+
+template <class Box, bool kAnyHit, bool kStats> void fill_modes(QueryFn* out) {
+    out[int(LeafMode::Generic)] = &query<Box, kAnyHit, kStats, LeafMode::Generic>;
+    out[int(LeafMode::Watertight)] = &query<Box, kAnyHit, kStats, LeafMode::Watertight>;
+    out[int(LeafMode::MollerTrumbore)] = &query<Box, kAnyHit, kStats, LeafMode::MollerTrumbore>;
+    out[int(LeafMode::Double)] = &query<Box, kAnyHit, kStats, LeafMode::Double>;
+}
+
+/// The full table of one box-test policy.
+template <class Box> Kernels make_kernels() {
+    Kernels k{};
+    fill_modes<Box, false, false>(k.query[0][0]);
+    fill_modes<Box, false, true>(k.query[0][1]);
+    fill_modes<Box, true, false>(k.query[1][0]);
+    fill_modes<Box, true, true>(k.query[1][1]);
+    return k;
+}
+
+} // namespace
+} // namespace accelbench::bvh_wide
