@@ -10,7 +10,9 @@
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -160,11 +162,17 @@ void trace_batch(const Accelerator& accel, const std::vector<Ray>& rays, size_t 
         for (size_t k = 0; k < count; ++k) hits += one(k);
         return;
     }
+    // One contiguous chunk per thread, hits counted locally (no shared atomic per ray).
     std::atomic<uint64_t> n{0};
     arena->execute([&] {
-        tbb::parallel_for(size_t(0), count, [&](size_t k) {
-            if (one(k)) n.fetch_add(1, std::memory_order_relaxed);
-        });
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, count),
+            [&](const tbb::blocked_range<size_t>& range) {
+                uint64_t local = 0;
+                for (size_t k = range.begin(); k != range.end(); ++k) local += one(k);
+                n.fetch_add(local, std::memory_order_relaxed);
+            },
+            tbb::static_partitioner());
     });
     hits += n.load();
 }
@@ -533,7 +541,11 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                     const size_t set_index = k;
                     const json w = pwork[sets[k].name];
                     const int threads = cfg.threads;
-                    const size_t pair_batch = batch * size_t(std::max(1, threads));
+                    // With threads, 16x longer batches: at 256 rays per thread the fork/join
+                    // of each batch cost a quarter to a third of the 2-thread throughput
+                    // (bunny and conference, bvh-wide and embree, measured).
+                    const size_t pair_batch =
+                        batch * size_t(std::max(1, threads)) * (threads > 1 ? 16 : 1);
                     const size_t scene_index = scenes.size();
                     auto* sets_owner = &ray_sets;
                     auto* b =

@@ -5,6 +5,7 @@
 #include "core/errors.h"
 
 #include <catch2/catch.hpp>
+#include <tbb/global_control.h>
 
 #include <bit>
 #include <cmath>
@@ -569,6 +570,24 @@ TEST_CASE("embree: info reports ISA, bytes and build time", "[baselines][embree]
     // Rebuilding reports the new scene, not the sum of both.
     embree.accel->build(prims);
     CHECK(embree.accel->info().extra.at("embree_bytes") <= 1.5 * info.extra.at("embree_bytes"));
+}
+
+TEST_CASE("embree: a live single-thread device does not cap the process's TBB parallelism",
+          "[baselines][embree][threads]") {
+    // Embree turns rtcNewDevice("threads=N") into a process-wide
+    // tbb::global_control(max_allowed_parallelism, N); with threads=1 that serialised every
+    // other TBB loop (bench --threads 2 traced no faster than one thread).
+    const size_t before =
+        tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+    const PrimitiveSet prims = random_soup(5, 500, 0.1f);
+    for (const char* spec : {"embree", "embree:threads=1", "embree:threads=2"}) {
+        INFO(spec);
+        const AcceleratorInstance embree = test::build(spec, prims);
+        CHECK(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) ==
+              before);
+        CHECK(embree.accel->info().extra.at("threads") ==
+              (std::string(spec) == "embree:threads=2" ? 2.0 : 1.0));
+    }
 }
 #endif
 

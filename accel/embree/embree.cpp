@@ -4,6 +4,7 @@
 #include "core/errors.h"
 
 #include <embree3/rtcore.h>
+#include <tbb/task_arena.h>
 
 #include <atomic>
 #include <chrono>
@@ -86,7 +87,12 @@ public:
         m_quality = m_quality_name == "low"    ? RTC_BUILD_QUALITY_LOW
                     : m_quality_name == "high" ? RTC_BUILD_QUALITY_HIGH
                                                : RTC_BUILD_QUALITY_MEDIUM;
-        const std::string config = "threads=" + std::to_string(m_threads);
+        // No "threads=N" in the device config: Embree's TBB scheduler turns it into a
+        // process-wide tbb::global_control(max_allowed_parallelism, N) for as long as the device
+        // lives, which made every other TBB loop of the process (bench --threads 2, the
+        // cross-check, renders) run on one thread while an Embree accelerator existed. The build
+        // runs in a task_arena of m_threads instead (Embree's TBB tasks run in the caller's arena).
+        const std::string config = "threads=0";
         m_device = rtcNewDevice(config.c_str());
         if (!m_device)
             throw Error("embree: rtcNewDevice(\"" + config + "\") failed (error " +
@@ -157,7 +163,7 @@ public:
         if (!m_moving_tri_map.empty()) attach_moving_triangles(prims);
         if (!m_moving_sphere_map.empty()) attach_moving_native_spheres(prims);
         if (!m_user_map.empty()) attach_user_geometry();
-        rtcCommitScene(m_scene);
+        tbb::task_arena(m_threads).execute([&] { rtcCommitScene(m_scene); });
         check_error("rtcCommitScene");
 
         m_bounds = prims.total_bounds();
@@ -529,7 +535,7 @@ ACCELBENCH_REGISTER_ACCELERATOR_EX(
     /*test_only=*/false,
     {{"quality", "medium", "BVH build quality: low|medium|high (RTC_BUILD_QUALITY_*)"},
      {"robust", "false", "RTC_SCENE_FLAG_ROBUST: watertight triangle test, no fast paths"},
-     {"threads", "1", "build threads (rtcNewDevice \"threads=N\"), 1..1024"},
+     {"threads", "1", "build threads (rtcCommitScene in a TBB task_arena of N threads), 1..1024"},
      {"spheres", "user",
       "native (RTC_GEOMETRY_TYPE_SPHERE_POINT) or user (our own sphere kernel); cones are "
       "always user geometry"}});
