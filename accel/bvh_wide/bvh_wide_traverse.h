@@ -105,12 +105,31 @@ template <class Box, TriangleTest kTest> struct TrianglePrims {
     }
 };
 
+/// Prefetch the node (four cache lines) or the first leaf group (two of its three lines) a
+/// child entry refers to, so its loads overlap the work on its siblings.
+[[gnu::always_inline]] inline void prefetch_child(const View& v, uint32_t child, uint32_t count) {
+    if (count == 0) {
+        const char* p = reinterpret_cast<const char*>(v.nodes + child);
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + 64);
+        __builtin_prefetch(p + 128);
+        __builtin_prefetch(p + 192);
+    } else if (v.groups != nullptr) {
+        const char* p = reinterpret_cast<const char*>(v.groups + child / kGroup);
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + 64);
+    }
+}
+
 /// Closest hit (kAnyHit false) or any hit. All kWidth child boxes of a node are tested at once
-/// by Box::test (mask of hit lanes, entry distances); the hit children are pushed with their
-/// entry distance, farthest first, so the nearest is popped next (near-first order); a popped
-/// entry whose distance is beyond the current (widened, closed) interval is skipped. With
-/// View::near_first false (order=lane) the hit children are pushed in lane order instead. Any
-/// hit: always lane order (sorting measured slower), no re-check, first hit returns.
+/// by Box::test (mask of hit lanes, entry distances). The visit continues directly into one hit
+/// child (no stack round trip); the others are pushed with their entry distance. Closest hit
+/// with near-first order (View::near_first): the nearest child is visited next, the others are
+/// pushed farthest first (so the nearest of them is popped first); a popped entry whose
+/// distance is beyond the current (widened, closed) interval is skipped. order=lane, and any
+/// hit always (sorting measured slower for occlusion): the highest hit lane is visited next,
+/// the others pushed in lane order. Any hit returns at the first hit. Every hit child is
+/// prefetched when the node is tested.
 template <class Box, bool kStats, bool kAnyHit, class Prims>
 [[gnu::always_inline]] inline bool traverse(const View& v, PreparedRay& r, Hit* hit,
                                             TraversalStats* stats) {
@@ -128,54 +147,80 @@ template <class Box, bool kStats, bool kAnyHit, class Prims>
     };
     Entry stack[kStackCapacity];
     uint32_t top = 0;
-    stack[top++] = Entry{0, 0, tnear};
+    uint32_t cur = 0, cur_count = 0; // the root node
     bool found = false;
-    while (top != 0) {
-        const Entry e = stack[--top];
-        if constexpr (!kAnyHit)
-            if (e.t > tfar) continue;
-        if (e.count != 0) {
+    for (;;) {
+        if (cur_count == 0) {
+            count.step();
+            const Node& node = v.nodes[cur];
+            alignas(32) float t_entry[kWidth];
+            uint32_t mask = Box::test(ray, node, tnear, tfar, t_entry);
+            if (mask != 0) {
+                if (kAnyHit || !v.near_first) {
+                    // Lane order: push all but the highest hit lane, visit that one.
+                    for (;;) {
+                        const int k = __builtin_ctz(mask);
+                        mask &= mask - 1;
+                        prefetch_child(v, node.child[k], node.count[k]);
+                        if (mask == 0) {
+                            cur = node.child[k];
+                            cur_count = node.count[k];
+                            break;
+                        }
+                        stack[top++] = Entry{node.child[k], node.count[k], t_entry[k]};
+                    }
+                    continue;
+                }
+                int k = __builtin_ctz(mask);
+                mask &= mask - 1;
+                prefetch_child(v, node.child[k], node.count[k]);
+                if (mask == 0) { // one hit child: straight into it
+                    cur = node.child[k];
+                    cur_count = node.count[k];
+                    continue;
+                }
+                // Two or more: insert each into the stack top, keeping the new entries sorted
+                // by decreasing entry distance (ties keep lane order), then visit the nearest.
+                const uint32_t base = top;
+                for (;;) {
+                    const Entry n{node.child[k], node.count[k], t_entry[k]};
+                    uint32_t j = top++;
+                    while (j > base && stack[j - 1].t < n.t) {
+                        stack[j] = stack[j - 1];
+                        --j;
+                    }
+                    stack[j] = n;
+                    if (mask == 0) break;
+                    k = __builtin_ctz(mask);
+                    mask &= mask - 1;
+                    prefetch_child(v, node.child[k], node.count[k]);
+                }
+                const Entry& e = stack[--top];
+                cur = e.child;
+                cur_count = e.count;
+                continue;
+            }
+        } else {
             count.leaf();
-            count.test(e.count);
+            count.test(cur_count);
             if constexpr (kAnyHit) {
-                if (prims.any(e.child, e.count, r)) return true;
-            } else if (prims.closest(e.child, e.count, r, *hit)) {
+                if (prims.any(cur, cur_count, r)) return true;
+            } else if (prims.closest(cur, cur_count, r, *hit)) {
                 found = true;
                 tfar = window.upper(r.ray.tmax);
             }
-            continue;
         }
-        count.step();
-        const Node& node = v.nodes[e.child];
-        alignas(32) float t_entry[kWidth];
-        uint32_t mask = Box::test(ray, node, tnear, tfar, t_entry);
-        if (mask == 0) continue;
-        if (kAnyHit || !v.near_first) {
-            // Any hit, or order=lane: the children are popped last lane first. (Sorting
-            // measured slower for occlusion: README.md.)
-            while (mask) {
-                const int k = __builtin_ctz(mask);
-                mask &= mask - 1;
-                stack[top++] = Entry{node.child[k], node.count[k], t_entry[k]};
-            }
-            continue;
-        }
-        // Insertion of each hit child into the stack top, keeping the new entries sorted by
-        // decreasing entry distance (nearest on top). Ties keep lane order.
-        const uint32_t base = top;
-        while (mask) {
-            const int k = __builtin_ctz(mask);
-            mask &= mask - 1;
-            const Entry n{node.child[k], node.count[k], t_entry[k]};
-            uint32_t j = top++;
-            while (j > base && stack[j - 1].t < n.t) {
-                stack[j] = stack[j - 1];
-                --j;
-            }
-            stack[j] = n;
+        // Next: the top of the stack, skipping entries beyond the current interval.
+        for (;;) {
+            if (top == 0) return found;
+            const Entry& e = stack[--top];
+            if constexpr (!kAnyHit)
+                if (e.t > tfar) continue;
+            cur = e.child;
+            cur_count = e.count;
+            break;
         }
     }
-    return found;
 }
 
 /// One entry point per (any hit, statistics, leaf mode).
