@@ -31,27 +31,35 @@ namespace {
 /// _mm256_min_ps(a, b) is (a < b ? a : b), NaN in a giving b: exactly the scalar comparisons
 /// of intersect_box<true>, so a NaN slab distance is ignored the same way.
 struct Avx2Box {
-    /// The watertight sign filter on one group of four triangles (SSE on the VEX encoding):
-    /// per lane exactly the operations of intersect_triangle_watertight up to its sign test
-    /// (a = v0 - origin per component, ax = a[kx] - sx * a[kz], u = cx * by - cy * bx, ...,
-    /// each product and difference separately rounded). A lane is rejected only if u, v, w are
-    /// all non-zero, finite and of mixed signs, where the kernel returns false before any
-    /// fallback; every other lane is a candidate for the scalar kernel.
+    /// The watertight kernel on one group of four triangles (SSE on the VEX encoding, doubles
+    /// in AVX): per lane exactly the operations of intersect_triangle_watertight, in its order
+    /// and on the same operands (a = v0 - origin per component, ax = a[kx] - sx * a[kz],
+    /// u = cx * by - cy * bx, ..., det = (u + v) + w, t = ((u az + v bz) + w cz) * (1 / det),
+    /// the fast error-bound test in double), each product and sum separately rounded (no FMA:
+    /// AVX2 without FMA and -ffp-contract=off), so t, u, v are the kernel's values.
+    /// A lane is a certain miss where the kernel returns false without a fallback (u, v, w all
+    /// non-zero and finite and of mixed signs; det == 0; t not finite; t not above its error
+    /// bound, evaluated in double exactly as detail::watertight_t_beyond_bound does), a certain
+    /// hit otherwise, and undecided where an edge function is zero or not finite (the kernel's
+    /// double and wide fallbacks): undecided lanes go to the scalar kernel.
     struct Filter {
         int kx, ky, kz;
-        __m128 ox, oy, oz, sx, sy;
+        __m128 ox, oy, oz, sx, sy, sz;
+        __m256d abs_sx, abs_sy;
         explicit Filter(const PreparedRay& r)
             : kx(r.kx), ky(r.ky), kz(r.kz), ox(_mm_set1_ps(r.ray.origin[r.kx])),
               oy(_mm_set1_ps(r.ray.origin[r.ky])), oz(_mm_set1_ps(r.ray.origin[r.kz])),
-              sx(_mm_set1_ps(r.sx)), sy(_mm_set1_ps(r.sy)) {}
-        uint32_t candidates(const TriangleGroup& g) const {
-            __m128 x[3], y[3];
+              sx(_mm_set1_ps(r.sx)), sy(_mm_set1_ps(r.sy)), sz(_mm_set1_ps(r.sz)),
+              abs_sx(_mm256_set1_pd(std::fabs(double(r.sx)))),
+              abs_sy(_mm256_set1_pd(std::fabs(double(r.sy)))) {}
+        void evaluate(const TriangleGroup& g, GroupOutcome& o) const {
+            __m128 x[3], y[3], z[3];
             for (int p = 0; p < 3; ++p) {
                 const __m128 px = _mm_sub_ps(_mm_load_ps(g.v[p][kx]), ox);
                 const __m128 py = _mm_sub_ps(_mm_load_ps(g.v[p][ky]), oy);
-                const __m128 pz = _mm_sub_ps(_mm_load_ps(g.v[p][kz]), oz);
-                x[p] = _mm_sub_ps(px, _mm_mul_ps(sx, pz));
-                y[p] = _mm_sub_ps(py, _mm_mul_ps(sy, pz));
+                z[p] = _mm_sub_ps(_mm_load_ps(g.v[p][kz]), oz);
+                x[p] = _mm_sub_ps(px, _mm_mul_ps(sx, z[p]));
+                y[p] = _mm_sub_ps(py, _mm_mul_ps(sy, z[p]));
             }
             const __m128 u = _mm_sub_ps(_mm_mul_ps(x[2], y[1]), _mm_mul_ps(y[2], x[1]));
             const __m128 v = _mm_sub_ps(_mm_mul_ps(x[0], y[2]), _mm_mul_ps(y[0], x[2]));
@@ -59,20 +67,71 @@ struct Avx2Box {
             const __m128 zero = _mm_setzero_ps();
             const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
             const __m128 max_finite = _mm_set1_ps(std::numeric_limits<float>::max());
-            // Ordered comparisons: false for NaN, so a NaN lane is never rejected.
-            const __m128 finite =
-                _mm_and_ps(_mm_and_ps(_mm_cmple_ps(_mm_and_ps(u, abs_mask), max_finite),
-                                      _mm_cmple_ps(_mm_and_ps(v, abs_mask), max_finite)),
-                           _mm_cmple_ps(_mm_and_ps(w, abs_mask), max_finite));
+            const auto fabs = [&](__m128 a) { return _mm_and_ps(a, abs_mask); };
+            // Ordered comparisons: false for NaN, so a NaN lane is never decided here.
+            const __m128 finite = _mm_and_ps(
+                _mm_and_ps(_mm_cmple_ps(fabs(u), max_finite), _mm_cmple_ps(fabs(v), max_finite)),
+                _mm_cmple_ps(fabs(w), max_finite));
             const __m128 nonzero = _mm_and_ps(
                 _mm_and_ps(_mm_cmpneq_ps(u, zero), _mm_cmpneq_ps(v, zero)), _mm_cmpneq_ps(w, zero));
             const __m128 negative = _mm_or_ps(
                 _mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)), _mm_cmplt_ps(w, zero));
             const __m128 positive = _mm_or_ps(
                 _mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)), _mm_cmpgt_ps(w, zero));
-            const __m128 reject =
-                _mm_and_ps(_mm_and_ps(finite, nonzero), _mm_and_ps(negative, positive));
-            return ~uint32_t(_mm_movemask_ps(reject)) & 0xfu;
+            const __m128 regular = _mm_and_ps(finite, nonzero);
+            const uint32_t regular_bits = uint32_t(_mm_movemask_ps(regular));
+            const uint32_t same_sign =
+                regular_bits & ~uint32_t(_mm_movemask_ps(_mm_and_ps(negative, positive)));
+            o.rest = ~regular_bits & 0xfu; // the kernel's double / wide fallbacks
+            o.hit = 0;
+            if (same_sign == 0) return;
+            const __m128 det = _mm_add_ps(_mm_add_ps(u, v), w);
+            const __m128 az = _mm_mul_ps(sz, z[0]);
+            const __m128 bz = _mm_mul_ps(sz, z[1]);
+            const __m128 cz = _mm_mul_ps(sz, z[2]);
+            const __m128 t_scaled =
+                _mm_add_ps(_mm_add_ps(_mm_mul_ps(u, az), _mm_mul_ps(v, bz)), _mm_mul_ps(w, cz));
+            const __m128 inv_det = _mm_div_ps(_mm_set1_ps(1.0f), det);
+            const __m128 t = _mm_mul_ps(t_scaled, inv_det);
+            _mm_store_ps(o.t, t);
+            _mm_store_ps(o.u, _mm_mul_ps(v, inv_det));
+            _mm_store_ps(o.v, _mm_mul_ps(w, inv_det));
+            const uint32_t proceed =
+                same_sign & uint32_t(_mm_movemask_ps(_mm_and_ps(
+                                _mm_cmpneq_ps(det, zero), _mm_cmple_ps(fabs(t), max_finite))));
+            if (proceed == 0) return;
+            const auto max3 = [](__m128 a, __m128 b, __m128 c) {
+                return _mm_max_ps(_mm_max_ps(a, b), c);
+            };
+            const __m256d max_z = _mm256_cvtps_pd(max3(fabs(az), fabs(bz), fabs(cz)));
+            const __m256d mx = _mm256_cvtps_pd(max3(fabs(x[0]), fabs(x[1]), fabs(x[2])));
+            const __m256d my = _mm256_cvtps_pd(max3(fabs(y[0]), fabs(y[1]), fabs(y[2])));
+            const __m256d mk = _mm256_cvtps_pd(max3(fabs(z[0]), fabs(z[1]), fabs(z[2])));
+            const __m256d me = _mm256_cvtps_pd(max3(fabs(u), fabs(v), fabs(w)));
+            // The bound of record, detail::watertight_t_beyond_bound, in its order (the
+            // kernel's faster sufficient test only ever agrees with it).
+            const __m256d g2 = _mm256_set1_pd(double(gamma_bound(2)));
+            const __m256d g3 = _mm256_set1_pd(double(gamma_bound(3)));
+            const __m256d g5 = _mm256_set1_pd(double(gamma_bound(5)));
+            const __m256d two = _mm256_set1_pd(2.0);
+            const __m256d delta_z = _mm256_mul_pd(g3, max_z);
+            const __m256d delta_x =
+                _mm256_mul_pd(g5, _mm256_add_pd(mx, _mm256_mul_pd(_mm256_mul_pd(two, abs_sx), mk)));
+            const __m256d delta_y =
+                _mm256_mul_pd(g5, _mm256_add_pd(my, _mm256_mul_pd(_mm256_mul_pd(two, abs_sy), mk)));
+            const __m256d delta_e = _mm256_mul_pd(
+                two, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(g2, mx), my),
+                                                 _mm256_mul_pd(delta_y, mx)),
+                                   _mm256_mul_pd(delta_x, my)));
+            const __m256d sum =
+                _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(g3, me), max_z),
+                                            _mm256_mul_pd(delta_e, max_z)),
+                              _mm256_mul_pd(delta_z, me));
+            const __m256d delta_t = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(3.0), sum),
+                                                  _mm256_cvtps_pd(fabs(inv_det)));
+            const uint32_t accepted = uint32_t(
+                _mm256_movemask_pd(_mm256_cmp_pd(_mm256_cvtps_pd(t), delta_t, _CMP_GT_OQ)));
+            o.hit = proceed & accepted; // the others: t within its error bound, declined
         }
     };
     struct Ray {

@@ -45,6 +45,12 @@ struct ScalarBox {
             }
             return mask;
         }
+        /// The portable leaf test decides no hit itself: every candidate lane goes to the
+        /// scalar kernel.
+        void evaluate(const TriangleGroup& g, GroupOutcome& o) const {
+            o.hit = 0;
+            o.rest = candidates(g);
+        }
     };
     struct Ray {
         SlabRows rows;

@@ -55,12 +55,21 @@ struct GenericPrims {
     }
 };
 
+/// What the ISA's leaf test (Box::Filter::evaluate) decided for the lanes of one triangle group.
+struct GroupOutcome {
+    uint32_t hit = 0;  ///< lanes the watertight kernel certainly hits, with t, u, v below
+    uint32_t rest = 0; ///< lanes only the scalar kernel can decide (all others certainly miss)
+    alignas(16) float t[kGroup], u[kGroup], v[kGroup];
+};
+
 /// Leaf tests over static triangles in SoA groups of kGroup (leaf order, packed). With the
-/// watertight test, the ISA's sign filter (Box::Filter) first discards the lanes that are certainly
-/// misses (it performs exactly the float operations of intersect_triangle_watertight up to its sign
-/// test, and rejects a lane only where that test returns false with no zero or non-finite edge
-/// function); every other lane goes through PrimitiveSet::intersect_triangle<kTest> /
-/// occluded_triangle<kTest> on the bit-exact triangle, which decides t, u, v and the tie.
+/// watertight test and the filter on, the ISA's Box::Filter::evaluate runs the kernel on a
+/// whole group: a lane is a certain miss, a certain hit with its t, u, v (the float operations
+/// of intersect_triangle_watertight, in its order, on the same operands, so the same values),
+/// or undecided (a zero or non-finite edge function, or a t the fast error-bound test does not
+/// settle). Hits go through PrimitiveSet::commit_hit (the interval and tie rules of record),
+/// undecided lanes through PrimitiveSet::intersect_triangle<kTest> / occluded_triangle<kTest>
+/// on the bit-exact triangle. Other tests, or filter off: every lane is undecided.
 template <class Box, TriangleTest kTest> struct TrianglePrims {
     const TriangleGroup* groups;
     const uint32_t* indices;
@@ -69,22 +78,35 @@ template <class Box, TriangleTest kTest> struct TrianglePrims {
     TrianglePrims(const View& v, const PreparedRay& r)
         : groups(v.groups), indices(v.indices),
           filter(v.filter && kTest == TriangleTest::Watertight), sign(r) {}
-    uint32_t candidates(const TriangleGroup& g, uint32_t lanes) const {
-        return filter ? sign.candidates(g) & lanes : lanes;
+    [[gnu::always_inline]] void outcome(const TriangleGroup& g, uint32_t lanes,
+                                        GroupOutcome& o) const {
+        if (filter) {
+            sign.evaluate(g, o);
+            o.hit &= lanes;
+            o.rest &= lanes;
+        } else {
+            o.hit = 0;
+            o.rest = lanes;
+        }
     }
     /// Slots [first, first + count) of a leaf: slot s is lane s % kGroup of group s / kGroup
     /// (leaves are packed without padding, so a leaf may start or end inside a group).
+    /// f(slot, group, lane, outcome) per lane that is not a certain miss, in lane order; stops
+    /// when f returns true.
     template <class F>
     [[gnu::always_inline]] bool each(uint32_t first, uint32_t count, F&& f) const {
         const uint32_t end = first + count;
         for (uint32_t s = first; s < end;) {
             const uint32_t base = s / kGroup * kGroup, lane0 = s - base;
             const uint32_t n = std::min(end - s, kGroup - lane0);
-            uint32_t m = candidates(groups[base / kGroup], ((1u << n) - 1u) << lane0);
+            const TriangleGroup& g = groups[base / kGroup];
+            GroupOutcome o;
+            outcome(g, ((1u << n) - 1u) << lane0, o);
+            uint32_t m = o.hit | o.rest;
             while (m) {
                 const uint32_t lane = uint32_t(__builtin_ctz(m));
                 m &= m - 1;
-                if (f(base + lane, groups[base / kGroup].triangle(lane))) return true;
+                if (f(base + lane, g, lane, o)) return true;
             }
             s += n;
         }
@@ -92,16 +114,27 @@ template <class Box, TriangleTest kTest> struct TrianglePrims {
     }
     bool closest(uint32_t first, uint32_t count, PreparedRay& r, Hit& hit) const {
         bool found = false;
-        each(first, count, [&](uint32_t slot, const TriangleData& t) {
-            found |= PrimitiveSet::intersect_triangle<kTest>(indices[slot], t, r, hit);
-            return false;
-        });
+        // Commit order does not matter: the result is the least (t, index) in the interval.
+        each(first, count,
+             [&](uint32_t slot, const TriangleGroup& g, uint32_t lane, const GroupOutcome& o) {
+                 if (o.hit >> lane & 1u)
+                     found |= PrimitiveSet::commit_hit(
+                         indices[slot], KernelHit{o.t[lane], o.u[lane], o.v[lane]}, r, hit);
+                 else
+                     found |= PrimitiveSet::intersect_triangle<kTest>(indices[slot],
+                                                                      g.triangle(lane), r, hit);
+                 return false;
+             });
         return found;
     }
     bool any(uint32_t first, uint32_t count, const PreparedRay& r) const {
-        return each(first, count, [&](uint32_t, const TriangleData& t) {
-            return PrimitiveSet::occluded_triangle<kTest>(t, r);
-        });
+        return each(
+            first, count,
+            [&](uint32_t, const TriangleGroup& g, uint32_t lane, const GroupOutcome& o) {
+                if (o.hit >> lane & 1u)
+                    return PrimitiveSet::in_interval(KernelHit{o.t[lane], o.u[lane], o.v[lane]}, r);
+                return PrimitiveSet::occluded_triangle<kTest>(g.triangle(lane), r);
+            });
     }
 };
 
