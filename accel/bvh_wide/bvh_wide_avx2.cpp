@@ -136,23 +136,22 @@ struct Avx2Box {
     };
     struct Ray {
         SlabRows rows;
-        __m256 origin[3], inv_dir[3];
+        __m256 origin[3], inv_dir[3], inv_far[3];
         explicit Ray(const PreparedRay& r) : rows(r) {
             for (int a = 0; a < 3; ++a) {
                 origin[a] = _mm256_set1_ps(r.ray.origin[a]);
                 inv_dir[a] = _mm256_set1_ps(r.inv_dir[a]);
+                inv_far[a] = _mm256_set1_ps(far_reciprocal(r.inv_dir[a]));
             }
         }
     };
     static uint32_t test(const Ray& s, const Node& n, float tnear, float tfar, float* t_entry) {
         __m256 tn = _mm256_set1_ps(tnear), tf = _mm256_set1_ps(tfar);
-        const __m256 scale = _mm256_set1_ps(kFarScale);
         for (int a = 0; a < 3; ++a) {
             const __m256 lo = _mm256_load_ps(n.box[s.rows.near[a]]);
             const __m256 hi = _mm256_load_ps(n.box[s.rows.far[a]]);
             const __m256 t0 = _mm256_mul_ps(_mm256_sub_ps(lo, s.origin[a]), s.inv_dir[a]);
-            __m256 t1 = _mm256_mul_ps(_mm256_sub_ps(hi, s.origin[a]), s.inv_dir[a]);
-            t1 = _mm256_mul_ps(t1, scale);
+            const __m256 t1 = _mm256_mul_ps(_mm256_sub_ps(hi, s.origin[a]), s.inv_far[a]);
             tn = _mm256_max_ps(t0, tn);
             tf = _mm256_min_ps(t1, tf);
         }

@@ -54,11 +54,12 @@ struct ScalarBox {
     };
     struct Ray {
         SlabRows rows;
-        float origin[3], inv_dir[3];
+        float origin[3], inv_dir[3], inv_far[3];
         explicit Ray(const PreparedRay& r) : rows(r) {
             for (int a = 0; a < 3; ++a) {
                 origin[a] = r.ray.origin[a];
                 inv_dir[a] = r.inv_dir[a];
+                inv_far[a] = far_reciprocal(r.inv_dir[a]);
             }
         }
     };
@@ -68,8 +69,7 @@ struct ScalarBox {
             float tn = tnear, tf = tfar;
             for (int a = 0; a < 3; ++a) {
                 const float t0 = (n.box[s.rows.near[a]][k] - s.origin[a]) * s.inv_dir[a];
-                float t1 = (n.box[s.rows.far[a]][k] - s.origin[a]) * s.inv_dir[a];
-                t1 *= kFarScale;
+                const float t1 = (n.box[s.rows.far[a]][k] - s.origin[a]) * s.inv_far[a];
                 tn = t0 > tn ? t0 : tn; // NaN t0 keeps tn
                 tf = t1 < tf ? t1 : tf; // NaN t1 keeps tf
             }

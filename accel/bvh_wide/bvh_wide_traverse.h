@@ -20,6 +20,17 @@ namespace { // NOLINT(cert-dcl59-cpp): one copy per ISA translation unit, on pur
 /// The far-distance enlargement of intersect_box<true> (core/intersect.h), same float value.
 constexpr float kFarScale = 1.0f + 2.0f * gamma_bound(3);
 
+/// The reciprocal the far slab distances are computed with: t1 = (far - o) * (inv * kFarScale),
+/// one multiplication per plane fewer than intersect_box<true>'s ((far - o) * inv) * kFarScale,
+/// and still an upper bound of the exact far distance: four roundings of relative error at most
+/// eps = 2^-24 each (the subtraction, 1 / d, inv * kFarScale, the product), and
+/// (1 - eps)^4 * kFarScale > 1 since kFarScale = 1 + 2 gamma(3) rounds to 1 + 6 eps. An overflow
+/// to infinity only widens the slab (0 * inf is NaN, which the comparisons ignore). So a box
+/// the conservative test enters is entered here too; the entry distances are unchanged.
+inline float far_reciprocal(float inv_dir) {
+    return inv_dir * kFarScale;
+}
+
 /// Stack bound: the wide tree is never deeper than the binary one (bvh::kStackSize levels) and
 /// each level leaves at most kWidth - 1 entries behind.
 constexpr uint32_t kStackCapacity = bvh::kStackSize * (kWidth - 1) + kWidth;
@@ -212,8 +223,18 @@ template <class Box, bool kStats, bool kAnyHit, class Prims>
                     cur_count = node.count[k];
                     continue;
                 }
-                // Two or more: insert each into the stack top, keeping the new entries sorted
-                // by decreasing entry distance (ties keep lane order), then visit the nearest.
+                const int k2 = __builtin_ctz(mask);
+                prefetch_child(v, node.child[k2], node.count[k2]);
+                if ((mask & (mask - 1)) == 0) { // two: visit the nearer (lane order on a tie)
+                    const bool second = t_entry[k2] < t_entry[k];
+                    const int near = second ? k2 : k, far = second ? k : k2;
+                    stack[top++] = Entry{node.child[far], node.count[far], t_entry[far]};
+                    cur = node.child[near];
+                    cur_count = node.count[near];
+                    continue;
+                }
+                // More: insert each into the stack top, keeping the new entries sorted by
+                // decreasing entry distance (ties keep lane order), then visit the nearest.
                 const uint32_t base = top;
                 for (;;) {
                     const Entry n{node.child[k], node.count[k], t_entry[k]};
@@ -226,7 +247,7 @@ template <class Box, bool kStats, bool kAnyHit, class Prims>
                     if (mask == 0) break;
                     k = __builtin_ctz(mask);
                     mask &= mask - 1;
-                    prefetch_child(v, node.child[k], node.count[k]);
+                    if (k != k2) prefetch_child(v, node.child[k], node.count[k]);
                 }
                 const Entry& e = stack[--top];
                 cur = e.child;
