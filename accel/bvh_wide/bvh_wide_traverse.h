@@ -159,9 +159,13 @@ template <class Box, TriangleTest kTest> struct TrianglePrims {
         __builtin_prefetch(p + 128);
         __builtin_prefetch(p + 192);
     } else if (v.groups != nullptr) {
+        // Every cache line of the leaf's groups, at most five (two groups of 144 bytes).
         const char* p = reinterpret_cast<const char*>(v.groups + child / kGroup);
-        __builtin_prefetch(p);
-        __builtin_prefetch(p + 64);
+        const char* end =
+            reinterpret_cast<const char*>(v.groups + (child + count - 1) / kGroup + 1);
+        const char* last = std::min(end, p + 5 * 64);
+        for (p = reinterpret_cast<const char*>(uintptr_t(p) & ~uintptr_t(63)); p < last; p += 64)
+            __builtin_prefetch(p);
     }
 }
 
