@@ -24,10 +24,6 @@
 #include <sstream>
 #include <tuple>
 
-#ifndef ACCELBENCH_SOURCE_DIR
-#define ACCELBENCH_SOURCE_DIR "."
-#endif
-
 namespace accelbench::app {
 
 using nlohmann::json;
@@ -532,7 +528,8 @@ json run_accuracy(const AccuracyArgs& args, std::ostream& log) {
     out["accels"] = specs;
     out["reference_accel"] = reference_accel;
     const ExactTriangleReferee referee = exact_triangle_referee();
-    out["referee"] = referee ? "CGAL exact predicates" : nullptr;
+    // json(nullptr), not a null const char* (which json would read as a string: a crash).
+    out["referee"] = referee ? json("CGAL exact predicates") : json(nullptr);
     if (!referee)
         notes.push_back("no exact referee in this build (CGAL off): wrong answers not "
                         "measured");
@@ -781,8 +778,7 @@ AccuracyArgs report_accuracy_args(bool quick) {
         args.scenes = {"spd:balls:4", "spd:tetra:6", "scenes/cornell-box.json", "scenes/bunny.json",
                        "scenes/conference.json"};
     for (std::string& s : args.scenes)
-        if (s.rfind("scenes/", 0) == 0 && !std::filesystem::exists(s))
-            s = std::string(ACCELBENCH_SOURCE_DIR) + "/" + s;
+        if (s.rfind("scenes/", 0) == 0 && !std::filesystem::exists(s)) s = source_file(s);
     args.count = quick ? 200 : 2000;
     args.min_time = quick ? 0.01 : 0.03;
     args.repetitions = quick ? 3 : 5;

@@ -48,6 +48,14 @@ AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSe
     return inst;
 }
 
+std::string source_file(const std::string& rel) {
+#ifdef ACCELBENCH_SOURCE_DIR
+    return std::string(ACCELBENCH_SOURCE_DIR) + "/" + rel;
+#else
+    return "./" + rel;
+#endif
+}
+
 static std::vector<std::string>& plugin_paths() {
     static std::vector<std::string> paths;
     return paths;

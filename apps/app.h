@@ -37,6 +37,11 @@ void add_plugin_option(CLI::App& cli);
 /// `--plugin`; call after parsing, before running a command. Throws PluginError (exit 2).
 void load_plugins();
 
+/// `rel` (a path relative to the source tree's root, e.g. "scenes/bunny.json") inside the source
+/// tree this program was built from (ACCELBENCH_SOURCE_DIR; "." when built without it), so the
+/// shipped scenes are found from any working directory.
+std::string source_file(const std::string& rel);
+
 /// Provenance common to every result file: program version, git revision, compiler, flags, CPU.
 nlohmann::json provenance();
 

@@ -21,10 +21,6 @@
 #include <memory>
 #include <sys/resource.h>
 
-#ifndef ACCELBENCH_SOURCE_DIR
-#define ACCELBENCH_SOURCE_DIR "."
-#endif
-
 namespace accelbench::app {
 
 namespace fs = std::filesystem;
@@ -183,8 +179,7 @@ Runner add_report_command(CLI::App& app) {
         std::vector<std::string> scenes = a->scenes.empty() ? default_scenes(a->quick) : a->scenes;
         // The default set names files in the source tree; find them from any directory.
         for (std::string& s : scenes)
-            if (s.rfind("scenes/", 0) == 0 && !fs::exists(s))
-                s = std::string(ACCELBENCH_SOURCE_DIR) + "/" + s;
+            if (s.rfind("scenes/", 0) == 0 && !fs::exists(s)) s = source_file(s);
         const fs::path dir(a->out);
         if (a->fresh)
             for (const char* sub : {"results", "images", "heatmaps"}) fs::remove_all(dir / sub);
@@ -381,9 +376,7 @@ Runner add_report_command(CLI::App& app) {
                         {"stages", eta.log()},
                         {"load_average_at_end", {load[0], load[1], load[2]}}});
         const char* script_env = std::getenv("ACCELBENCH_REPORT_SCRIPT");
-        const std::string script =
-            script_env ? script_env
-                       : std::string(ACCELBENCH_SOURCE_DIR) + "/reports/make_report.py";
+        const std::string script = script_env ? script_env : source_file("reports/make_report.py");
         const std::string command = "'" + python + "' '" + script + "' '" + dir.string() + "'";
         if (std::system(command.c_str()) != 0)
             throw UsageError("the report generator failed: " + command);

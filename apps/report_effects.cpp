@@ -20,19 +20,11 @@
 #include <optional>
 #include <ostream>
 
-#ifndef ACCELBENCH_SOURCE_DIR
-#define ACCELBENCH_SOURCE_DIR "."
-#endif
-
 namespace accelbench::app {
 
 using nlohmann::json;
 
 namespace {
-
-std::string source_file(const std::string& rel) {
-    return std::string(ACCELBENCH_SOURCE_DIR) + "/" + rel;
-}
 
 double now_seconds() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())

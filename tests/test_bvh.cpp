@@ -1,7 +1,9 @@
 /// Tests of the `bvh` and `bounding-volumes` accelerators: every ray bit-identical to `linear`,
 /// degenerate builds, parameter validation, build figures and statistics.
+#include "support/soup.h"
 #include "support/test_support.h"
 
+#include "accel/api/compare.h"
 #include "core/errors.h"
 #include "core/scene.h"
 
@@ -10,7 +12,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <random>
 #include <time.h>
 
 using namespace accelbench;
@@ -31,86 +32,17 @@ const std::vector<std::string> kSpecs = {
 };
 const std::vector<std::string> kBvhBuilders = {"sah-binned", "sah-sweep", "median"};
 
-class Rng {
-public:
-    explicit Rng(uint32_t seed) : m_gen(seed) {}
-    float uniform(float lo, float hi) {
-        return std::uniform_real_distribution<float>(lo, hi)(m_gen);
-    }
-    uint32_t index(size_t n) {
-        return uint32_t(std::uniform_int_distribution<size_t>(0, n - 1)(m_gen));
-    }
-    Vec3f in_box(const Vec3f& lo, const Vec3f& hi) {
-        return Vec3f(uniform(lo.x, hi.x), uniform(lo.y, hi.y), uniform(lo.z, hi.z));
-    }
-    Vec3f direction() {
-        for (;;) {
-            const Vec3f d(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-            const float l2 = glm::dot(d, d);
-            if (l2 > 1e-4f && l2 <= 1.0f) return d;
-        }
-    }
-    /// A multiple of 2^-8, so that axis-aligned rays and aimed rays stay exact.
-    float dyadic(float lo, float hi) { return std::round(uniform(lo, hi) * 256.0f) / 256.0f; }
-
-private:
-    std::mt19937 m_gen;
-};
-
-void add_random_triangle(PrimitiveSet& prims, Rng& rng, const Vec3f& centre, float size) {
-    const Vec3f e(size);
-    prims.add_triangle(centre + rng.in_box(-e, e), centre + rng.in_box(-e, e),
-                       centre + rng.in_box(-e, e), 0);
-}
+using test::soup::add_random_triangle;
+using test::soup::add_sheet;
+using test::soup::Rng;
 
 /// Random triangles in [-1,1]^3, mostly small, some large (long overlapping boxes).
 PrimitiveSet triangle_soup(uint32_t seed, size_t n) {
-    PrimitiveSet prims;
-    Rng rng(seed);
-    for (size_t i = 0; i < n; ++i)
-        add_random_triangle(prims, rng, rng.in_box(Vec3f(-1), Vec3f(1)),
-                            i % 10 == 0 ? 0.6f : 0.08f);
-    return prims;
+    return test::soup::triangles(seed, n, 0.08f, 0.6f);
 }
 
-/// Triangles, spheres and cones interleaved.
-PrimitiveSet mixed_scene(uint32_t seed, size_t n) {
-    PrimitiveSet prims;
-    Rng rng(seed);
-    for (size_t i = 0; i < n; ++i) {
-        const Vec3f c = rng.in_box(Vec3f(-1), Vec3f(1));
-        switch (i % 3) {
-        case 0:
-            add_random_triangle(prims, rng, c, 0.1f);
-            break;
-        case 1:
-            prims.add_sphere(c, rng.uniform(0.01f, 0.1f), 0);
-            break;
-        default:
-            prims.add_cone(c, rng.uniform(0.0f, 0.08f), c + 0.2f * rng.direction(),
-                           rng.uniform(0.0f, 0.08f), 0);
-        }
-    }
-    return prims;
-}
-
-/// A dyadic quad grid in the plane `axis` = `offset`, covering [-1,1]^2 with cells x cells quads.
-void add_sheet(PrimitiveSet& prims, int axis, float offset, int cells) {
-    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-    const float step = 2.0f / float(cells);
-    auto vertex = [&](int i, int j) {
-        Vec3f p(0.0f);
-        p[axis] = offset;
-        p[a1] = -1.0f + step * float(i);
-        p[a2] = -1.0f + step * float(j);
-        return p;
-    };
-    for (int i = 0; i < cells; ++i)
-        for (int j = 0; j < cells; ++j) {
-            prims.add_triangle(vertex(i, j), vertex(i + 1, j), vertex(i, j + 1), 0);
-            prims.add_triangle(vertex(i + 1, j), vertex(i + 1, j + 1), vertex(i, j + 1), 0);
-        }
-}
+/// Dyadic coordinates are multiples of 2^-8, so that axis-aligned rays and aimed rays stay exact.
+constexpr float kDyadicSteps = 256.0f;
 
 /// Axis-aligned sheets: z=0 only (a scene of zero thickness), or z=0, x=0 and y=0.25 crossing.
 PrimitiveSet sheets(bool flat_only) {
@@ -165,8 +97,9 @@ std::vector<Ray> make_rays(const PrimitiveSet& prims, uint32_t seed, size_t coun
             break;
         }
         case 3: { // aimed at a triangle vertex from a dyadic origin: ties on shared vertices
-            r.origin = Vec3f(rng.dyadic(outer_lo.x, outer_hi.x), rng.dyadic(outer_lo.y, outer_hi.y),
-                             rng.dyadic(outer_lo.z, outer_hi.z));
+            r.origin = Vec3f(rng.dyadic(outer_lo.x, outer_hi.x, kDyadicSteps),
+                             rng.dyadic(outer_lo.y, outer_hi.y, kDyadicSteps),
+                             rng.dyadic(outer_lo.z, outer_hi.z, kDyadicSteps));
             const uint32_t i = prims.empty() ? 0 : rng.index(prims.size());
             if (!prims.empty() && prims.kind(i) == PrimKind::Triangle) {
                 const TriangleData& t = prims.triangle(i);
@@ -179,8 +112,9 @@ std::vector<Ray> make_rays(const PrimitiveSet& prims, uint32_t seed, size_t coun
         }
         case 4: { // axis-aligned through dyadic points, zero components of either sign
             const int a = int(rng.index(3));
-            r.origin = Vec3f(rng.dyadic(b.lo.x, b.hi.x), rng.dyadic(b.lo.y, b.hi.y),
-                             rng.dyadic(b.lo.z, b.hi.z));
+            r.origin = Vec3f(rng.dyadic(b.lo.x, b.hi.x, kDyadicSteps),
+                             rng.dyadic(b.lo.y, b.hi.y, kDyadicSteps),
+                             rng.dyadic(b.lo.z, b.hi.z, kDyadicSteps));
             r.origin[a] = rng.uniform(0, 1) < 0.5f ? outer_lo[a] : outer_hi[a];
             for (int j = 0; j < 3; ++j) r.direction[j] = rng.uniform(0, 1) < 0.5f ? -0.0f : 0.0f;
             r.direction[a] = r.origin[a] < b.lo[a] ? 1.0f : -1.0f;
@@ -198,14 +132,6 @@ std::vector<Ray> make_rays(const PrimitiveSet& prims, uint32_t seed, size_t coun
     return rays;
 }
 
-bool same_bits(float a, float b) {
-    return std::memcmp(&a, &b, sizeof a) == 0;
-}
-
-bool same_hit(const Hit& a, const Hit& b) {
-    return a.prim == b.prim && same_bits(a.t, b.t) && same_bits(a.u, b.u) && same_bits(a.v, b.v);
-}
-
 /// One query of `ray` (with `preset` as the incoming hit) on both accelerators; returns a
 /// description of the first difference, or an empty string.
 std::string compare_one(const Accelerator& ref, const Accelerator& acc, const Ray& ray,
@@ -215,7 +141,7 @@ std::string compare_one(const Accelerator& ref, const Accelerator& acc, const Ra
     const bool fa = ref.intersect(ra, ha, nullptr);
     const bool fb = acc.intersect(rb, hb, nullptr);
     std::string diff;
-    if (fa != fb || !same_hit(ha, hb) || !same_bits(ra.tmax, rb.tmax))
+    if (fa != fb || !same_bits(ha, hb) || !same_bits(ra.tmax, rb.tmax))
         diff = "intersect: linear " + test::describe(ha) + ", got " + test::describe(hb);
     const bool oa = ref.occluded(ray, nullptr), ob = acc.occluded(ray, nullptr);
     if (oa != ob)
@@ -270,7 +196,7 @@ TEST_CASE("bvh and bounding-volumes equal linear on random triangle soups", "[bv
 }
 
 TEST_CASE("bvh and bounding-volumes equal linear on spheres and cones mixed", "[bvh]") {
-    check_all_specs(mixed_scene(3, 1500), 103, 1200);
+    check_all_specs(test::soup::mixed(3, 1500), 103, 1200);
 }
 
 TEST_CASE("bvh and bounding-volumes equal linear on flat axis-aligned sheets", "[bvh]") {
@@ -546,7 +472,7 @@ TEST_CASE("bvh and bounding-volumes statistics", "[bvh]") {
             const bool fb = acc.accel->intersect(rb, hb, &closest);
             INFO(test::describe(ray));
             CHECK(fa == fb);
-            CHECK(same_hit(ha, hb));
+            CHECK(same_bits(ha, hb));
             CHECK(acc.accel->occluded(ray, nullptr) == acc.accel->occluded(ray, &any));
             hits += fa;
         }

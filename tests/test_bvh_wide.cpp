@@ -1,31 +1,31 @@
 /// Tests of the `bvh-wide` accelerator (issue #11): every ray bit-identical to `linear` for the
 /// scalar and the AVX2 box test and several leaf sizes, degenerate sets, parameter validation,
 /// build figures and statistics.
+#include "support/soup.h"
 #include "support/test_support.h"
 
+#include "accel/api/compare.h"
 #include "core/errors.h"
 
 #include <catch2/catch.hpp>
 
-#include <cstring>
-#include <random>
+#include <fstream>
 
 using namespace accelbench;
 
 namespace {
 
-bool cpu_has_avx2() {
-#if defined(__x86_64__) || defined(__i386__)
-    return __builtin_cpu_supports("avx2");
-#else
-    return false;
-#endif
+/// Whether `bvh-wide` under isa=auto runs the AVX2 box test on this CPU (it does exactly when
+/// the CPU supports AVX2).
+bool auto_isa_avx2() {
+    static const bool avx2 =
+        test::build("bvh-wide", PrimitiveSet()).accel->info().extra.at("isa_avx2") == 1.0;
+    return avx2;
 }
 
 /// The ISAs to test: scalar always, avx2 when the CPU has it (a warning otherwise).
 std::vector<std::string> isas() {
-    static const bool avx2 = cpu_has_avx2();
-    if (!avx2) {
+    if (!auto_isa_avx2()) {
         WARN("this CPU lacks AVX2: bvh-wide:isa=avx2 is not tested");
         return {"scalar"};
     }
@@ -46,82 +46,18 @@ std::vector<std::string> specs() {
     return out;
 }
 
-class Rng {
-public:
-    explicit Rng(uint32_t seed) : m_gen(seed) {}
-    float uniform(float lo, float hi) {
-        return std::uniform_real_distribution<float>(lo, hi)(m_gen);
-    }
-    uint32_t index(size_t n) {
-        return uint32_t(std::uniform_int_distribution<size_t>(0, n - 1)(m_gen));
-    }
-    Vec3f in_box(const Vec3f& lo, const Vec3f& hi) {
-        return Vec3f(uniform(lo.x, hi.x), uniform(lo.y, hi.y), uniform(lo.z, hi.z));
-    }
-    Vec3f direction() {
-        for (;;) {
-            const Vec3f d(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-            const float l2 = glm::dot(d, d);
-            if (l2 > 1e-4f && l2 <= 1.0f) return d;
-        }
-    }
-    /// A multiple of 1/64, so axis-aligned rays hit box planes and edges exactly.
-    float dyadic(float lo, float hi) { return std::round(uniform(lo, hi) * 64.0f) / 64.0f; }
-
-private:
-    std::mt19937 m_gen;
-};
-
-void add_random_triangle(PrimitiveSet& prims, Rng& rng, const Vec3f& centre, float size) {
-    const Vec3f e(size);
-    prims.add_triangle(centre + rng.in_box(-e, e), centre + rng.in_box(-e, e),
-                       centre + rng.in_box(-e, e), 0);
-}
+using test::soup::add_random_triangle;
+using test::soup::add_sheet;
+using test::soup::Rng;
 
 /// Random triangles in [-1,1]^3, mostly small, every tenth large.
 PrimitiveSet soup(uint32_t seed, size_t n) {
-    PrimitiveSet prims;
-    Rng rng(seed);
-    for (size_t i = 0; i < n; ++i)
-        add_random_triangle(prims, rng, rng.in_box(Vec3f(-1), Vec3f(1)),
-                            i % 10 == 0 ? 0.5f : 0.06f);
-    return prims;
+    return test::soup::triangles(seed, n, 0.06f, 0.5f);
 }
 
-/// Triangles, spheres and cones interleaved.
-PrimitiveSet mixed(uint32_t seed, size_t n) {
-    PrimitiveSet prims;
-    Rng rng(seed);
-    for (size_t i = 0; i < n; ++i) {
-        const Vec3f c = rng.in_box(Vec3f(-1), Vec3f(1));
-        if (i % 3 == 0)
-            add_random_triangle(prims, rng, c, 0.1f);
-        else if (i % 3 == 1)
-            prims.add_sphere(c, rng.uniform(0.01f, 0.1f), 0);
-        else
-            prims.add_cone(c, rng.uniform(0.0f, 0.08f), c + 0.2f * rng.direction(),
-                           rng.uniform(0.0f, 0.08f), 0);
-    }
-    return prims;
-}
-
-/// A dyadic grid of cells x cells quads (two triangles each) in the plane `axis` = `offset`.
-void add_sheet(PrimitiveSet& prims, int axis, float offset, int cells) {
-    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-    const float step = 2.0f / float(cells);
-    auto vertex = [&](int i, int j) {
-        Vec3f p(0.0f);
-        p[axis] = offset;
-        p[a1] = -1.0f + step * float(i);
-        p[a2] = -1.0f + step * float(j);
-        return p;
-    };
-    for (int i = 0; i < cells; ++i)
-        for (int j = 0; j < cells; ++j) {
-            prims.add_triangle(vertex(i, j), vertex(i + 1, j), vertex(i, j + 1), 0);
-            prims.add_triangle(vertex(i + 1, j), vertex(i + 1, j + 1), vertex(i, j + 1), 0);
-        }
-}
+/// Dyadic coordinates are multiples of 1/64, so axis-aligned rays hit box planes and edges
+/// exactly.
+constexpr float kDyadicSteps = 64.0f;
 
 /// Degenerate and duplicated triangles among a soup: zero-area slivers, points, 50 copies of
 /// one triangle, and two crossing axis-aligned sheets.
@@ -186,8 +122,9 @@ std::vector<Ray> make_rays(const PrimitiveSet& prims, uint32_t seed, size_t coun
             break;
         case 4: { // axis-aligned through dyadic points, zero components of either sign
             const int a = int(rng.index(3));
-            r.origin = Vec3f(rng.dyadic(b.lo.x, b.hi.x), rng.dyadic(b.lo.y, b.hi.y),
-                             rng.dyadic(b.lo.z, b.hi.z));
+            r.origin = Vec3f(rng.dyadic(b.lo.x, b.hi.x, kDyadicSteps),
+                             rng.dyadic(b.lo.y, b.hi.y, kDyadicSteps),
+                             rng.dyadic(b.lo.z, b.hi.z, kDyadicSteps));
             if (k % 3) r.origin[a] = rng.uniform(0, 1) < 0.5f ? lo[a] : hi[a];
             for (int j = 0; j < 3; ++j) r.direction[j] = rng.uniform(0, 1) < 0.5f ? -0.0f : 0.0f;
             r.direction[a] = rng.uniform(0, 1) < 0.5f ? 1.0f : -1.0f;
@@ -218,10 +155,6 @@ std::vector<Ray> make_rays(const PrimitiveSet& prims, uint32_t seed, size_t coun
     return rays;
 }
 
-bool same_bits(float a, float b) {
-    return std::memcmp(&a, &b, sizeof a) == 0;
-}
-
 /// First difference between linear and `acc` on `ray`, or "".
 std::string compare_one(const Accelerator& ref, const Accelerator& acc, const Ray& ray) {
     Ray ra = ray, rb = ray;
@@ -229,8 +162,7 @@ std::string compare_one(const Accelerator& ref, const Accelerator& acc, const Ra
     const bool fa = ref.intersect(ra, ha, nullptr);
     const bool fb = acc.intersect(rb, hb, nullptr);
     std::string diff;
-    if (fa != fb || ha.prim != hb.prim || !same_bits(ha.t, hb.t) || !same_bits(ha.u, hb.u) ||
-        !same_bits(ha.v, hb.v) || !same_bits(ra.tmax, rb.tmax))
+    if (fa != fb || !same_bits(ha, hb) || !same_bits(ra.tmax, rb.tmax))
         diff = "intersect: linear " + test::describe(ha) + ", got " + test::describe(hb);
     const bool oa = ref.occluded(ray, nullptr), ob = acc.occluded(ray, nullptr);
     if (oa != ob)
@@ -302,7 +234,7 @@ TEST_CASE("bvh-wide equals linear on degenerate, duplicated and axis-aligned she
 }
 
 TEST_CASE("bvh-wide equals linear on spheres and cones mixed with triangles", "[bvh_wide]") {
-    check_all(mixed(5, test::scaled(1000)), 205, test::scaled(1000));
+    check_all(test::soup::mixed(5, test::scaled(1000)), 205, test::scaled(1000));
 }
 
 TEST_CASE("bvh-wide equals linear on moving primitives", "[bvh_wide]") {
@@ -422,7 +354,7 @@ TEST_CASE("bvh-wide: parameters, figures and statistics", "[bvh_wide]") {
             INFO(spec);
             CHECK_THROWS_AS(test::build(spec, prims), UsageError);
         }
-        if (!cpu_has_avx2()) CHECK_THROWS_AS(test::build("bvh-wide:isa=avx2", prims), UsageError);
+        if (!auto_isa_avx2()) CHECK_THROWS_AS(test::build("bvh-wide:isa=avx2", prims), UsageError);
     }
     SECTION("info reports the layout and the ISA that runs") {
         const PrimitiveSet prims = soup(11, 3000);
@@ -447,8 +379,17 @@ TEST_CASE("bvh-wide: parameters, figures and statistics", "[bvh_wide]") {
             CHECK(info.refs_per_prim == 1.0);
         }
         const AccelInfo automatic = test::build("bvh-wide", prims).accel->info();
-        CHECK(automatic.details.find(cpu_has_avx2() ? "isa=avx2" : "isa=scalar") !=
+        CHECK(automatic.details.find(auto_isa_avx2() ? "isa=avx2" : "isa=scalar") !=
               std::string::npos);
+        // The auto choice against a view of the CPU independent of the accelerator's: Linux lists
+        // avx2 among /proc/cpuinfo's flags when the CPU and the kernel support it.
+        std::ifstream cpuinfo("/proc/cpuinfo");
+        for (std::string line; std::getline(cpuinfo, line);)
+            if (line.rfind("flags", 0) == 0) {
+                INFO(line);
+                CHECK(auto_isa_avx2() == ((line + " ").find(" avx2 ") != std::string::npos));
+                break;
+            }
     }
     SECTION("statistics count steps, leaves and tests, the same for both ISAs") {
         const PrimitiveSet prims = soup(12, 2000);
