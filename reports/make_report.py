@@ -85,6 +85,7 @@ class Report:
         if not self.data.bench:
             d.heading(1, "Benchmarks")
             d.para(NOT_MEASURED + ": no results/bench-*.json in the result directory.")
+        self.wide_section()
         self.scaling()
         self.images()
         self.heatmaps()
@@ -96,6 +97,67 @@ class Report:
         if self.data.problems:
             d.heading(1, "Input problems")
             d.items(["could not read " + p for p in self.data.problems])
+
+    # bvh-wide against Embree and the binary bvh ------------------------------------------------
+
+    def wide_section(self):
+        """Where bvh-wide's speed comes from, from the same bench runs: its ratio to Embree and to
+        the binary bvh it is collapsed from, and the work per ray of both."""
+        rows = []
+        for f in self.data.bench:
+            for s in f.scenes:
+                scene = s.get("name", "")
+                if not all(f.status(scene, a)[0] == "ok" for a in ("bvh-wide", "bvh", "embree")):
+                    continue
+                for c in f.ray_classes(scene):
+                    for kind, label in KINDS:
+                        w = f.value(kind, scene, "bvh-wide", c, "Mrays_per_s")
+                        b = f.value(kind, scene, "bvh", c, "Mrays_per_s")
+                        e = f.value(kind, scene, "embree", c, "Mrays_per_s")
+                        same = (f.same_host(kind, scene, "bvh-wide", "embree", c)
+                                and f.same_host(kind, scene, "bvh-wide", "bvh", c))
+                        steps = "traversal_steps_per_ray"
+                        tests = "intersection_tests_per_ray"
+                        rows.append([
+                            scene, c, label,
+                            fmt(w / e) if same and w and e else NOT_MEASURED,
+                            fmt(w / b) if same and w and b else NOT_MEASURED,
+                            fmt(f.value(kind, scene, "bvh", c, steps)),
+                            fmt(f.value(kind, scene, "bvh-wide", c, steps)),
+                            fmt(f.value(kind, scene, "bvh", c, tests)),
+                            fmt(f.value(kind, scene, "bvh-wide", c, tests))])
+        if not rows:
+            return
+        d = self.doc
+        d.heading(1, "bvh-wide: where its speed comes from")
+        d.para("bvh-wide is the binary SAH bvh's tree collapsed into 8-wide nodes. One AVX2 pass "
+               "tests a node's eight child boxes, so a ray visits fewer nodes, each a short chain "
+               "of independent loads (compare the steps per ray of bvh and bvh-wide below; each "
+               "bvh-wide step tests eight boxes at once). The leaves hold triangles in groups of four "
+               "that are tested together with the scalar watertight kernel's own float operations, "
+               "so the hits stay bit-identical to linear. Children are visited nearest first and "
+               "prefetched when their parent is tested. Ratios are Mrays/s in the same bench run; "
+               "steps and tests are per ray. What each step bought, measured variant by variant, "
+               "is in accel/bvh_wide/README.md.")
+        d.table("bvh-wide", ["Scene", "Rays", "Query", "bvh-wide vs Embree", "bvh-wide vs bvh",
+                             "bvh steps", "bvh-wide steps", "bvh tests", "bvh-wide tests"], rows)
+        build = []
+        for f in self.data.bench:
+            for s in f.scenes:
+                scene = s.get("name", "")
+                if not all(f.status(scene, a)[0] == "ok" for a in ("bvh-wide", "embree")):
+                    continue
+                wm = f.value("build", scene, "bvh-wide", None, "build_ms")
+                em = f.value("build", scene, "embree", None, "build_ms")
+                build.append([scene, fmt(wm), fmt(em), fmt(wm / em) if wm and em else NOT_MEASURED,
+                              fmt(f.value("build", scene, "bvh-wide", None, "bytes_per_prim")),
+                              fmt(f.value("build", scene, "embree", None, "bytes_per_prim"))])
+        if build:
+            d.para("Build time (one thread each) and memory per primitive against Embree's "
+                   "medium-quality build.")
+            d.table("bvh-wide build", ["Scene", "bvh-wide build ms", "Embree build ms",
+                                       "ratio", "bvh-wide bytes/prim", "Embree bytes/prim"],
+                    build)
 
     # Run time of the stages ------------------------------------------------------------------
 
