@@ -9,6 +9,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include <fstream>
 
 using namespace accelbench;
@@ -371,9 +373,12 @@ TEST_CASE("bvh-wide: parameters, figures and statistics", "[bvh_wide]") {
             // Far fewer inner nodes than the binary tree's leaves - 1: the collapse is wide.
             CHECK(info.extra.at("inner_nodes") < double(info.leaves) / 3.0);
             CHECK(info.extra.at("lanes_used") > 4.0);
-            // Nodes, then 4 bytes of index and 36 of vertices per triangle (groups of 4).
-            CHECK(info.extra.at("triangle_groups") == 3000.0 / 4.0);
-            CHECK(info.bytes == uint64_t(info.extra.at("inner_nodes")) * 256 + 3000 * (4 + 36));
+            // Nodes, then 4 bytes of index per slot (triangles and the pads that start every
+            // leaf at a fresh group) and 144 per group of 4.
+            const double slots = 3000.0 + info.extra.at("pad_slots");
+            CHECK(info.extra.at("triangle_groups") == std::ceil(slots / 4.0));
+            CHECK(double(info.bytes) == info.extra.at("inner_nodes") * 256 + slots * 4 +
+                                            info.extra.at("triangle_groups") * 144);
             CHECK(info.sah_cost > 0.0);
             CHECK(info.depth >= 3);
             CHECK(info.refs_per_prim == 1.0);
