@@ -2,6 +2,7 @@
 /// (Ylitie, Karras & Laine 2017) is never worse in SAH cost than the greedy one on the same
 /// binary tree, leaves respect leaf_size, group-aligned leaves are padded as documented, and
 /// hits are bit-identical to `linear` for both collapses, both layouts and several leaf sizes.
+#include "support/soup.h"
 #include "support/test_support.h"
 
 #include "accel/api/compare.h"
@@ -15,26 +16,7 @@ using namespace accelbench;
 
 namespace {
 
-class Rng {
-public:
-    explicit Rng(uint32_t seed) : m_gen(seed) {}
-    float uniform(float lo, float hi) {
-        return std::uniform_real_distribution<float>(lo, hi)(m_gen);
-    }
-    Vec3f in_box(const Vec3f& lo, const Vec3f& hi) {
-        return Vec3f(uniform(lo.x, hi.x), uniform(lo.y, hi.y), uniform(lo.z, hi.z));
-    }
-    Vec3f direction() {
-        for (;;) {
-            const Vec3f d(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-            const float l2 = glm::dot(d, d);
-            if (l2 > 1e-4f && l2 <= 1.0f) return d;
-        }
-    }
-
-private:
-    std::mt19937 m_gen;
-};
+using test::soup::Rng;
 
 /// Random triangles in [-1,1]^3: clusters of small ones (so leaves and subtrees differ in
 /// size and area) and every seventh one large.
@@ -54,22 +36,7 @@ PrimitiveSet soup(uint32_t seed, size_t n) {
 
 /// Triangles, spheres and cones (the generic leaf path, never aligned).
 PrimitiveSet mixed(uint32_t seed, size_t n) {
-    PrimitiveSet prims;
-    Rng rng(seed);
-    for (size_t i = 0; i < n; ++i) {
-        const Vec3f c = rng.in_box(Vec3f(-1), Vec3f(1));
-        if (i % 3 == 0) {
-            const Vec3f e(0.1f);
-            prims.add_triangle(c + rng.in_box(-e, e), c + rng.in_box(-e, e), c + rng.in_box(-e, e),
-                               0);
-        } else if (i % 3 == 1) {
-            prims.add_sphere(c, rng.uniform(0.01f, 0.1f), 0);
-        } else {
-            prims.add_cone(c, rng.uniform(0.0f, 0.08f), c + 0.2f * rng.direction(),
-                           rng.uniform(0.0f, 0.08f), 0);
-        }
-    }
-    return prims;
+    return test::soup::mixed(seed, n);
 }
 
 /// Random rays around the set, rays aimed at every primitive's centroid (so a primitive
