@@ -130,7 +130,8 @@ class Report:
             return
         d = self.doc
         d.heading(1, "bvh-wide: where its speed comes from")
-        d.para("bvh-wide is the binary SAH bvh's tree collapsed into 8-wide nodes. One AVX2 pass "
+        d.para("bvh-wide collapses a deep binary SAH tree (accel/bvh's builder) into 8-wide "
+               "nodes, choosing the nodes by an SAH-optimal dynamic program. One AVX2 pass "
                "tests a node's eight child boxes, so a ray visits fewer nodes, each a short chain "
                "of independent loads (compare the steps per ray of bvh and bvh-wide below; each "
                "bvh-wide step tests eight boxes at once). The leaves hold triangles in groups of four "
