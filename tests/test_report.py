@@ -588,6 +588,45 @@ class Checks:
             assert "not measured: no %s" % what in md, what
         assert os.path.exists(os.path.join(empty, "index.html"))
 
+    def test_bvh_wide_section_equals_json(self):
+        # The test data has no bvh-wide; stand one in for `linear` of bench-small.json (the
+        # section only reads the numbers) and check every ratio and counter cell.
+        src = os.path.join(self.data, "results", "bench-small.json")
+        raw = json.load(open(src))
+        for p in raw["accelbench"]["pairs"]:
+            if p["accel"] == "linear":
+                p["accel"] = "bvh-wide"
+        for b in raw["benchmarks"]:
+            parts = b["name"].split("/")
+            if len(parts) >= 3 and parts[2] == "linear":
+                parts[2] = "bvh-wide"
+                b["name"] = "/".join(parts)
+                if "run_name" in b:
+                    b["run_name"] = b["name"]
+        wide = os.path.join(self.work, "wide")
+        os.makedirs(os.path.join(wide, "results"))
+        with open(os.path.join(wide, "results", "bench-small.json"), "w") as f:
+            json.dump(raw, f)
+        run_report(wide)
+        md = open(os.path.join(wide, "report.md"), encoding="utf-8").read()
+        assert "bvh-wide: where its speed comes from" in md
+        cols, rows = parse_tables(md)["bvh-wide"]
+        by = entries_by_name(raw)
+        checked = 0
+        for r in rows:
+            row = dict(zip(cols, r))
+            kind = "trace" if row["Query"] == "closest hit" else "occluded"
+            name = lambda a: "%s/%s/%s/%s" % (kind, row["Scene"], a, row["Rays"])
+            w, b, e = (by[name(a)]["Mrays_per_s"] for a in ("bvh-wide", "bvh", "embree"))
+            assert row["bvh-wide vs Embree"] == fmt(w / e), (row, w / e)
+            assert row["bvh-wide vs bvh"] == fmt(w / b), (row, w / b)
+            assert row["bvh steps"] == fmt(by[name("bvh")]["traversal_steps_per_ray"]), row
+            assert row["bvh-wide tests"] == fmt(by[name("bvh-wide")]["intersection_tests_per_ray"])
+            checked += 1
+        assert checked >= 4, "only %d rows" % checked
+        # Without bvh-wide (the shipped data) the section is absent rather than empty.
+        assert "bvh-wide: where its speed comes from" not in self.md
+
     def test_formatting_rule(self):
         cases = [(3, "3"), (1.0, "1"), (0.5, "0.5"), (12.34567, "12.35"),
                  (123456.78, "123456.8"), (None, "not measured"), (True, "yes"),
