@@ -2,6 +2,7 @@
 /// (Ylitie, Karras & Laine 2017) is never worse in SAH cost than the greedy one on the same
 /// binary tree, leaves respect leaf_size, group-aligned leaves are padded as documented, and
 /// hits are bit-identical to `linear` for both collapses, both layouts and several leaf sizes.
+#include "support/compare.h"
 #include "support/soup.h"
 #include "support/test_support.h"
 
@@ -69,39 +70,30 @@ std::vector<Ray> make_rays(const PrimitiveSet& prims, uint32_t seed, size_t rand
     return rays;
 }
 
-/// Every ray through `spec` and linear: same hit bit for bit (prim, t, u, v, tmax) and the same
-/// occlusion answer; each hit ray again with tmax = its t (closed interval).
+/// Every ray through `spec` against linear by the shared rules (tests/support/compare.h: bit for
+/// bit for our accelerators, plus the interface contract), each hit ray also with tmax = its t
+/// (the closed interval keeps the hit).
 void check_against_linear(const std::string& spec, const PrimitiveSet& prims,
                           const std::vector<Ray>& rays, uint32_t seed) {
     const auto ref = test::build("linear", prims);
     const auto acc = test::build(spec, prims);
-    size_t failures = 0, hits = 0;
-    for (size_t k = 0; k < rays.size() && failures < 10; ++k) {
-        std::vector<Ray> queries{rays[k]};
-        Ray probe = rays[k];
+    std::vector<Ray> queries;
+    size_t hits = 0;
+    for (const Ray& r : rays) {
+        queries.push_back(r);
+        Ray probe = r;
         Hit first;
         if (ref.accel->intersect(probe, first, nullptr)) {
             ++hits;
-            Ray at = rays[k];
+            Ray at = r;
             at.tmax = first.t;
             queries.push_back(at);
         }
-        for (const Ray& q : queries) {
-            Ray ra = q, rb = q;
-            Hit ha, hb;
-            const bool fa = ref.accel->intersect(ra, ha, nullptr);
-            const bool fb = acc.accel->intersect(rb, hb, nullptr);
-            const bool oa = ref.accel->occluded(q, nullptr), ob = acc.accel->occluded(q, nullptr);
-            if (fa == fb && ha.prim == hb.prim && same_bits(ha.t, hb.t) && same_bits(ha.u, hb.u) &&
-                same_bits(ha.v, hb.v) && same_bits(ra.tmax, rb.tmax) && oa == ob)
-                continue;
-            ++failures;
-            FAIL_CHECK(acc.spec << " seed " << seed << " ray #" << k << " " << test::describe(q)
-                                << ": linear " << test::describe(ha) << " occluded " << oa
-                                << ", got " << test::describe(hb) << " occluded " << ob);
-        }
     }
-    CHECK(failures == 0);
+    const test::CheckReport report = test::check_against_linear(*acc.accel, prims, queries);
+    INFO(acc.spec << " seed " << seed << ": " << report.summary());
+    CHECK(report.failures == 0);
+    CHECK(report.identical == queries.size());
     CHECK(hits > rays.size() / 10); // not vacuous: most centroid rays hit (moving: fewer)
 }
 
