@@ -38,12 +38,12 @@ int run_conformance(const ConformanceArgs& args) {
         return kExitOk;
     }
     std::string list = args.accels;
-    if (list.empty()) {
+    if (list.empty())
         for (const auto& p : loaded_plugins())
             for (const auto& a : p.accelerators) list += (list.empty() ? "" : ",") + a;
-        if (list.empty()) list = "all";
-    }
-    const std::vector<std::string> accels = Registry::instance().expand(list);
+    // Without plugins, what the test suites run: every accelerator and its variants here.
+    const std::vector<std::string> accels =
+        list.empty() ? Registry::instance().test_matrix() : Registry::instance().expand(list);
     for (const auto& spec : accels) (void)Registry::instance().create(spec); // bad specs: exit 2
     std::vector<const conf::Case*> todo;
     for (const auto& c : conf::cases())
@@ -114,7 +114,8 @@ Runner add_conformance_command(CLI::App& app) {
         "failure.");
     sub->add_option("--accels", args->accels,
                     "Accelerators (all|A,B|specs); default: the loaded plugins' accelerators, "
-                    "or all when no plugin is loaded");
+                    "or, when no plugin is loaded, every accelerator and its variants on this "
+                    "machine (Embree at each ISA the CPU has, bvh-wide's scalar path)");
     sub->add_option("--cases", args->cases,
                     "Only cases whose name contains this (repeatable; a hidden case by full name)")
         ->allow_extra_args(false);

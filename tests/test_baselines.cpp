@@ -9,7 +9,9 @@
 
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <random>
 #include <sstream>
@@ -24,16 +26,19 @@ namespace {
 
 constexpr float kFloatEps = 0x1p-23f;
 
-/// Baselines under test (specs), present only when their targets are built.
+/// Baselines under test (specs), present only when their targets are built: every baseline of
+/// the registry's test matrix (Embree at every ISA this CPU has), plus robust and high-quality
+/// Embree and CGAL's exact-predicates kernel.
 std::vector<std::string> baseline_specs() {
     std::vector<std::string> out;
+    for (const std::string& spec : Registry::instance().test_matrix())
+        if (Registry::instance().find(spec.substr(0, spec.find(':')))->baseline)
+            out.push_back(spec);
 #if defined(ACCELBENCH_HAVE_EMBREE)
-    out.push_back("embree");
     out.push_back("embree:robust=true");
     out.push_back("embree:quality=high");
 #endif
 #if defined(ACCELBENCH_HAVE_CGAL_AABB)
-    out.push_back("cgal-aabb");
     out.push_back("cgal-aabb:kernel=epick");
 #endif
     return out;
@@ -351,7 +356,8 @@ TEST_CASE("baselines on a dyadic height field with rays at vertices and edges",
     }
 }
 
-TEST_CASE("hard case 1: shared diagonal edge, both baselines hit with t = 1", "[baselines]") {
+TEST_CASE("hard case 1: shared diagonal edge, both baselines hit with t = 1 within tolerance",
+          "[baselines]") {
     PrimitiveSet prims;
     prims.add_triangle({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, 0);
     prims.add_triangle({1, 0, 0}, {1, 1, 0}, {0, 1, 0}, 0);
@@ -364,7 +370,10 @@ TEST_CASE("hard case 1: shared diagonal edge, both baselines hit with t = 1", "[
         Ray r = ray;
         Hit h;
         REQUIRE(base.accel->intersect(r, h, nullptr));
-        CHECK(h.t == 1.0f);
+        // A baseline's t is its own rounding (Embree's differs between its AVX2 and AVX-512
+        // paths): within the cross-check's distance tolerance, never pinned to bits.
+        INFO("t = " << test::hex(h.t));
+        CHECK(std::fabs(double(h.t) - 1.0) <= distance_tolerance(prims, ray, 1.0f));
         CHECK(h.prim <= 1);
         CHECK(r.tmax == h.t);
         CHECK(base.accel->occluded(ray, nullptr));
@@ -572,6 +581,103 @@ TEST_CASE("embree: info reports ISA, bytes and build time", "[baselines][embree]
     CHECK(embree.accel->info().extra.at("embree_bytes") <= 1.5 * info.extra.at("embree_bytes"));
 }
 
+/// Whether /proc/cpuinfo lists `flag` (e.g. "avx512f") for this CPU.
+bool cpu_flag(const std::string& flag) {
+    std::ifstream in("/proc/cpuinfo");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("flags", 0) == 0)
+            return (line + " ").find(" " + flag + " ") != std::string::npos;
+    return false;
+}
+
+/// Sets an environment variable for the scope of a test, restoring the old value after.
+class ScopedEnv {
+public:
+    ScopedEnv(const char* name, const char* value) : m_name(name) {
+        if (const char* old = std::getenv(name)) m_old = old;
+        m_had = std::getenv(name) != nullptr;
+        setenv(name, value, 1);
+    }
+    ~ScopedEnv() {
+        if (m_had)
+            setenv(m_name.c_str(), m_old.c_str(), 1);
+        else
+            unsetenv(m_name.c_str());
+    }
+    ScopedEnv(const ScopedEnv&) = delete;
+    ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+private:
+    std::string m_name, m_old;
+    bool m_had = false;
+};
+
+TEST_CASE("embree: isa= runs each ISA the CPU has, names it, and refuses the others",
+          "[baselines][embree][isa]") {
+    const std::vector<std::pair<std::string, std::string>> isas = {{"sse2", "sse2"},
+                                                                   {"sse4.2", "sse4_2"},
+                                                                   {"avx", "avx"},
+                                                                   {"avx2", "avx2"},
+                                                                   {"avx512", "avx512f"}};
+    const PrimitiveSet prims = random_soup(8, 300, 0.1f);
+    const std::vector<std::string> matrix = Registry::instance().test_matrix();
+    std::string native;
+    for (const auto& [isa, flag] : isas) {
+        INFO("isa=" << isa << ", cpu flag " << flag << ": " << cpu_flag(flag));
+        if (!cpu_flag(flag)) {
+            CHECK_THROWS_WITH(Registry::instance().create("embree:isa=" + isa),
+                              Catch::Matchers::Contains("is not available on this machine"));
+            continue;
+        }
+        native = isa;
+        const AcceleratorInstance e = test::build("embree:isa=" + isa, prims);
+        const std::string details = e.accel->info().details;
+        INFO(details);
+        CHECK(details.find("isa=" + isa + " ") != std::string::npos);
+    }
+    REQUIRE_FALSE(native.empty());
+    // auto is the best ISA the CPU has; the suites run every lower one as a variant.
+    CHECK(test::build("embree", prims).accel->info().details.find("isa=" + native + " ") !=
+          std::string::npos);
+    for (const auto& [isa, flag] : isas) {
+        const bool listed =
+            std::find(matrix.begin(), matrix.end(), "embree:isa=" + isa) != matrix.end();
+        INFO("embree:isa=" << isa << " in the test matrix: " << listed);
+        CHECK(listed == (cpu_flag(flag) && isa != native));
+    }
+    CHECK_THROWS_AS(Registry::instance().create("embree:isa=avx1024"), UsageError);
+}
+
+TEST_CASE("embree: ACCELBENCH_EMBREE_MAX_ISA makes this CPU look like one without the ISAs above",
+          "[baselines][embree][isa]") {
+    const PrimitiveSet prims = random_soup(9, 300, 0.1f);
+    {
+        const ScopedEnv cap("ACCELBENCH_EMBREE_MAX_ISA", "sse4.2");
+        const AcceleratorInstance e = test::build("embree", prims);
+        INFO(e.accel->info().details);
+        CHECK(e.accel->info().details.find("isa=sse4.2 (requested auto)") != std::string::npos);
+        CHECK_THROWS_WITH(Registry::instance().create("embree:isa=avx2"),
+                          Catch::Matchers::Contains("available: auto, sse2, sse4.2;"));
+        const std::vector<std::string> matrix = Registry::instance().test_matrix();
+        CHECK(std::find(matrix.begin(), matrix.end(), "embree:isa=sse2") != matrix.end());
+        CHECK(std::find(matrix.begin(), matrix.end(), "embree:isa=avx") == matrix.end());
+        // The CLI refuses it as a usage error and names what is available.
+        const std::string rays = test::write_temp_file("0 0 5 0 0 -1 0 inf\n", ".rays");
+        const test::CommandResult r = test::run_command(
+            "ACCELBENCH_EMBREE_MAX_ISA=avx2 '" ACCELBENCH_CLI "' trace soup:100:1 --rays " + rays +
+            " --accel embree:isa=avx512");
+        INFO(r.output);
+        CHECK(r.exit_code == 2);
+        CHECK(r.output.find("available: auto, sse2, sse4.2, avx, avx2;") != std::string::npos);
+    }
+    CHECK_THROWS_WITH(
+        [] {
+            const ScopedEnv bad("ACCELBENCH_EMBREE_MAX_ISA", "avx3");
+            (void)Registry::instance().create("embree");
+        }(),
+        Catch::Matchers::Contains("ACCELBENCH_EMBREE_MAX_ISA='avx3'"));
+}
+
 TEST_CASE("embree: a live single-thread device does not cap the process's TBB parallelism",
           "[baselines][embree][threads]") {
     // Embree turns rtcNewDevice("threads=N") into a process-wide
@@ -634,7 +740,7 @@ TEST_CASE("baselines: parameter validation", "[baselines][params]") {
                            "embree:bvh=8", "embree:quality="});
     const AcceleratorInstance ok =
         Registry::instance().create("embree:quality=high,robust=true,threads=2,spheres=native");
-    CHECK(ok.spec == "embree:quality=high,robust=true,threads=2,spheres=native");
+    CHECK(ok.spec == "embree:quality=high,robust=true,threads=2,spheres=native,isa=auto");
     CHECK(Registry::instance().find("embree")->baseline);
     CHECK(Registry::instance().find("embree")->capabilities ==
           (kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur));

@@ -28,7 +28,7 @@ namespace accelbench {
 /// Plugin ABI version. Bump it whenever a type a plugin sees across the boundary changes layout
 /// or meaning: Accelerator (vtable), AcceleratorEntry, Params, ParamSpec, PrimitiveSet, Ray, Hit,
 /// TraversalStats, AccelInfo, Bounds3f, PluginHost.
-constexpr uint32_t kPluginAbiVersion = 1;
+constexpr uint32_t kPluginAbiVersion = 2; // 2: AcceleratorEntry::variants
 
 /// A plugin failed to load (dlopen, missing entry point, ABI mismatch, duplicate name, no
 /// accelerator) or one of its accelerators threw. A UsageError, so the CLI exits 2 with it.
@@ -75,10 +75,19 @@ namespace plugin_detail {
 
 /// What ACCELBENCH_REGISTER_ACCELERATOR constructs in a plugin: records the entry locally
 /// (never throws across dlopen; the host validates the entries later).
-struct [[gnu::visibility("hidden")]] LocalRegistrar{
-    explicit LocalRegistrar(AcceleratorEntry entry){local_entries().push_back(std::move(entry));
-} // namespace plugin_detail
-}; // namespace accelbench
+struct __attribute__((visibility("hidden"))) LocalRegistrar {
+    explicit LocalRegistrar(AcceleratorEntry entry) { local_entries().push_back(std::move(entry)); }
+};
+
+/// What ACCELBENCH_REGISTER_VARIANTS constructs in a plugin: attaches the variants to the
+/// plugin's own entry of that name (registered earlier in the same file); the host receives
+/// them with the entry. A name the plugin did not register is ignored here and never listed.
+struct __attribute__((visibility("hidden"))) LocalVariantsRegistrar {
+    LocalVariantsRegistrar(const char* name, std::function<std::vector<std::string>()> variants) {
+        for (auto& e : local_entries())
+            if (e.name == name) e.variants = std::move(variants);
+    }
+};
 
 } // namespace plugin_detail
 

@@ -170,4 +170,24 @@ std::vector<std::string> Registry::expand(const std::string& list) const {
     return out;
 }
 
+void Registry::set_variants(const std::string& name,
+                            std::function<std::vector<std::string>()> variants) {
+    for (auto& e : m_entries)
+        if (e.name == name) {
+            e.variants = std::move(variants);
+            return;
+        }
+    throw InvariantError("variants for accelerator '" + name + "', which is not registered");
+}
+
+std::vector<std::string> Registry::test_matrix() const {
+    std::vector<std::string> out;
+    for (const auto* e : entries()) {
+        out.push_back(e->name);
+        if (e->variants)
+            for (std::string& v : e->variants()) out.push_back(std::move(v));
+    }
+    return out;
+}
+
 } // namespace accelbench

@@ -59,6 +59,10 @@ struct AcceleratorEntry {
     bool baseline = false;  ///< external code compared with tolerance (Embree, CGAL)
     bool test_only = false; ///< hidden from `all` and `list` (deliberately broken variants)
     AcceleratorFactory factory;
+    /// Further specs of this accelerator that the conformance suite and the hard cases run
+    /// besides its defaults: one per code path this machine can execute that the defaults do
+    /// not take (e.g. every Embree ISA the CPU has below the native one). Empty: none.
+    std::function<std::vector<std::string>()> variants;
 };
 
 /// A created accelerator together with its canonical specification.
@@ -83,6 +87,12 @@ public:
     AcceleratorInstance create(const std::string& spec) const;
     /// Names for `--accels all|A,B`: "all" is every non-test-only entry.
     std::vector<std::string> expand(const std::string& list) const;
+    /// Attach `variants` to the entry `name` (ACCELBENCH_REGISTER_VARIANTS); throws
+    /// InvariantError when no such entry is registered.
+    void set_variants(const std::string& name, std::function<std::vector<std::string>()> variants);
+    /// What the test suites run: every non-test-only entry by name, each followed by its
+    /// variants on this machine.
+    std::vector<std::string> test_matrix() const;
 
 private:
     std::vector<AcceleratorEntry> m_entries;
@@ -91,6 +101,13 @@ private:
 /// Helper whose constructor registers an entry; used by ACCELBENCH_REGISTER_ACCELERATOR.
 struct Registrar {
     explicit Registrar(AcceleratorEntry entry) { Registry::instance().add(std::move(entry)); }
+};
+
+/// Helper whose constructor attaches variants to a registered entry; ACCELBENCH_REGISTER_VARIANTS.
+struct VariantsRegistrar {
+    VariantsRegistrar(const char* name, std::function<std::vector<std::string>()> variants) {
+        Registry::instance().set_variants(name, std::move(variants));
+    }
 };
 
 } // namespace accelbench
@@ -107,18 +124,35 @@ struct Registrar {
 /// exported entry points (accel/api/plugin.h) after checking its ABI version.
 #ifdef ACCELBENCH_PLUGIN
 #define ACCELBENCH_REGISTRAR_TYPE ::accelbench::plugin_detail::LocalRegistrar
+#define ACCELBENCH_VARIANTS_REGISTRAR_TYPE ::accelbench::plugin_detail::LocalVariantsRegistrar
 #else
 #define ACCELBENCH_REGISTRAR_TYPE ::accelbench::Registrar
+#define ACCELBENCH_VARIANTS_REGISTRAR_TYPE ::accelbench::VariantsRegistrar
 #endif
 #define ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, baseline, test_only, ...)       \
     static ACCELBENCH_REGISTRAR_TYPE ACCELBENCH_CONCAT(accelbench_registrar_,                      \
                                                        __LINE__)(::accelbench::AcceleratorEntry{   \
-        name, doc, std::vector<::accelbench::ParamSpec> __VA_ARGS__, caps, baseline, test_only,    \
+        name,                                                                                      \
+        doc,                                                                                       \
+        std::vector<::accelbench::ParamSpec>                                                       \
+            __VA_ARGS__,                                                                           \
+        caps,                                                                                      \
+        baseline,                                                                                  \
+        test_only,                                                                                 \
         [](const ::accelbench::Params& p) -> std::unique_ptr<::accelbench::Accelerator> {          \
             return std::make_unique<Class>(p);                                                     \
-        }})
+        },                                                                                         \
+        {}})
 #define ACCELBENCH_REGISTER_ACCELERATOR(Class, name, doc, caps, ...)                               \
     ACCELBENCH_REGISTER_ACCELERATOR_EX(Class, name, doc, caps, false, false, __VA_ARGS__)
+
+/// Give the accelerator `name`, registered above in the same file, the variants `fn` returns
+/// (a callable returning std::vector<std::string> of specs; see AcceleratorEntry::variants).
+///   ACCELBENCH_REGISTER_VARIANTS("bvh-wide", [] { return std::vector<std::string>{
+///                                                     "bvh-wide:isa=scalar"}; });
+#define ACCELBENCH_REGISTER_VARIANTS(name, fn)                                                     \
+    static ACCELBENCH_VARIANTS_REGISTRAR_TYPE ACCELBENCH_CONCAT(accelbench_variants_,              \
+                                                                __LINE__)(name, fn)
 
 #ifdef ACCELBENCH_PLUGIN
 #include "accel/api/plugin.h" // the plugin-side registrar and the exported entry points

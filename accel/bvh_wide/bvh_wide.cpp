@@ -558,4 +558,10 @@ ACCELBENCH_REGISTER_ACCELERATOR(
      {"isa", "auto",
       "auto (AVX2 when the CPU has it, else scalar) | avx2 (error without AVX2) | scalar"}});
 
+// The suites also run the scalar path where the default takes AVX2.
+ACCELBENCH_REGISTER_VARIANTS("bvh-wide", [] {
+    return cpu_has_avx2() ? std::vector<std::string>{"bvh-wide:isa=scalar"}
+                          : std::vector<std::string>{};
+});
+
 } // namespace accelbench

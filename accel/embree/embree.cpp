@@ -6,9 +6,11 @@
 #include <embree3/rtcore.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <limits>
 #include <mutex>
@@ -28,46 +30,79 @@ bool within_embree_limits(const Vec3f& v) {
            std::fabs(v.z) <= kEmbreeComponentLimit;
 }
 
-/// The "ISA" and "Targets" lines Embree prints with verbose=1, captured once per process from a
-/// throw-away device (Embree writes them to std::cout; we redirect it briefly).
-const std::string& embree_isa_report() {
+/// What Embree reports about ISAs, read once per process from the "Targets" lines it prints with
+/// verbose=1 on a throw-away device (Embree writes them to std::cout; we redirect it briefly).
+struct EmbreeIsas {
+    std::vector<std::string> compiled;  ///< ISAs compiled into this Embree ("SSE2 ... AVX512")
+    std::vector<std::string> supported; ///< targets this CPU supports
+    std::string tasking;
+};
+
+std::vector<std::string> split_words(const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string w; in >> w;) out.push_back(w);
+    return out;
+}
+
+const EmbreeIsas& embree_isas() {
     static std::once_flag once;
-    static std::string report;
+    static EmbreeIsas isas;
     std::call_once(once, [] {
         std::ostringstream captured;
         std::streambuf* old = std::cout.rdbuf(captured.rdbuf());
         RTCDevice probe = rtcNewDevice("threads=1,verbose=1");
         if (probe) rtcReleaseDevice(probe);
         std::cout.rdbuf(old);
-        std::string supported, compiled, tasking;
         std::istringstream lines(captured.str());
-        std::string line;
-        while (std::getline(lines, line)) {
-            const auto trim = [](std::string s) {
-                s.erase(0, s.find_first_not_of(" \t"));
-                s.erase(s.find_last_not_of(" \t") + 1);
-                return s;
-            };
-            if (line.find("(supported)") != std::string::npos) {
-                supported = trim(line.substr(line.find(':') + 1));
-                supported = trim(supported.substr(0, supported.find("(supported)")));
-            } else if (line.find("(compile time enabled)") != std::string::npos) {
-                compiled = trim(line.substr(0, line.find("(compile time enabled)")));
-            } else if (line.find("Tasking") != std::string::npos) {
-                tasking = trim(line.substr(line.find(':') + 1));
-            }
+        for (std::string line; std::getline(lines, line);) {
+            if (const size_t at = line.find("(supported)"); at != std::string::npos)
+                isas.supported =
+                    split_words(line.substr(line.find(':') + 1, at - line.find(':') - 1));
+            else if (const size_t at = line.find("(compile time enabled)"); at != std::string::npos)
+                isas.compiled = split_words(line.substr(0, at));
+            else if (line.find("Tasking") != std::string::npos)
+                isas.tasking = line.substr(line.find(':') + 1);
         }
-        // Embree dispatches to the best ISA that is both compiled in and supported by the CPU.
-        std::string selected = "unknown";
-        std::istringstream tokens(compiled);
-        std::string token;
-        while (tokens >> token)
-            if ((" " + supported + " ").find(" " + token + " ") != std::string::npos)
-                selected = token;
-        report = "isa=" + selected + "; compiled isas: " + compiled +
-                 "; cpu targets: " + supported + "; tasking: " + tasking;
+        isas.tasking.erase(0, isas.tasking.find_first_not_of(" \t"));
     });
-    return report;
+    return isas;
+}
+
+/// The ISAs `isa=` accepts, lowest first, with the name Embree reports for each.
+constexpr std::pair<const char*, const char*> kIsaNames[] = {
+    {"sse2", "SSE2"}, {"sse4.2", "SSE4.2"}, {"avx", "AVX"}, {"avx2", "AVX2"}, {"avx512", "AVX512"}};
+
+/// ACCELBENCH_EMBREE_MAX_ISA=NAME treats every ISA above NAME as missing, as on a CPU without it
+/// (for example avx2 on an AVX-512 machine): `auto` then picks NAME, and higher ones are errors.
+size_t isa_cap() {
+    const char* cap = std::getenv("ACCELBENCH_EMBREE_MAX_ISA");
+    if (!cap || !*cap) return std::size(kIsaNames);
+    for (size_t k = 0; k < std::size(kIsaNames); ++k)
+        if (std::string(cap) == kIsaNames[k].first) return k + 1;
+    throw UsageError(std::string("ACCELBENCH_EMBREE_MAX_ISA='") + cap +
+                     "' is not one of sse2, sse4.2, avx, avx2, avx512");
+}
+
+/// The ISAs Embree can run here: compiled in, supported by the CPU, and under the cap; lowest
+/// first.
+std::vector<std::string> available_isas() {
+    const EmbreeIsas& e = embree_isas();
+    const auto has = [](const std::vector<std::string>& list, const char* name) {
+        return std::find(list.begin(), list.end(), name) != list.end();
+    };
+    std::vector<std::string> out;
+    const size_t cap = isa_cap();
+    for (size_t k = 0; k < cap; ++k)
+        if (has(e.compiled, kIsaNames[k].second) && has(e.supported, kIsaNames[k].second))
+            out.push_back(kIsaNames[k].first);
+    return out;
+}
+
+std::string join(const std::vector<std::string>& items, const char* sep) {
+    std::string out;
+    for (const auto& s : items) out += (out.empty() ? "" : sep) + s;
+    return out;
 }
 
 /// RTCIntersectContext extended with what our user-geometry callbacks need (Embree passes the
@@ -84,6 +119,26 @@ public:
         : m_quality_name(p.choice("quality", {"low", "medium", "high"})),
           m_robust(p.boolean("robust")), m_threads(int(p.integer("threads", 1, 1024))),
           m_native_spheres(p.choice("spheres", {"native", "user"}) == "native") {
+        const std::string isa =
+            p.choice("isa", {"auto", "sse2", "sse4.2", "avx", "avx2", "avx512"});
+        const std::vector<std::string> available = available_isas();
+        if (available.empty())
+            throw UsageError("embree: no ISA is available (Embree compiled: " +
+                             join(embree_isas().compiled, " ") +
+                             "; CPU: " + join(embree_isas().supported, " ") + ")");
+        if (isa != "auto" && std::find(available.begin(), available.end(), isa) == available.end())
+            throw UsageError(
+                "embree: isa=" + isa + " is not available on this machine (available: auto, " +
+                join(available, ", ") + "; Embree compiled: " + join(embree_isas().compiled, " ") +
+                "; CPU: " + join(embree_isas().supported, " ") +
+                (std::getenv("ACCELBENCH_EMBREE_MAX_ISA")
+                     ? std::string("; capped by ACCELBENCH_EMBREE_MAX_ISA=") +
+                           std::getenv("ACCELBENCH_EMBREE_MAX_ISA")
+                     : std::string()) +
+                ")");
+        // auto: the best available one, which is what Embree picks by itself unless capped.
+        m_isa = isa == "auto" ? available.back() : isa;
+        m_isa_requested = isa;
         m_quality = m_quality_name == "low"    ? RTC_BUILD_QUALITY_LOW
                     : m_quality_name == "high" ? RTC_BUILD_QUALITY_HIGH
                                                : RTC_BUILD_QUALITY_MEDIUM;
@@ -92,7 +147,7 @@ public:
         // lives, which made every other TBB loop of the process (bench --threads 2, the
         // cross-check, renders) run on one thread while an Embree accelerator existed. The build
         // runs in a task_arena of m_threads instead (Embree's TBB tasks run in the caller's arena).
-        const std::string config = "threads=0";
+        const std::string config = "threads=0,isa=" + m_isa;
         m_device = rtcNewDevice(config.c_str());
         if (!m_device)
             throw Error("embree: rtcNewDevice(\"" + config + "\") failed (error " +
@@ -250,8 +305,10 @@ public:
         info.extra["motion_blur_prims"] =
             double(m_moving_tri_map.size() + m_moving_sphere_map.size());
         std::ostringstream d;
-        d << "embree " << RTC_VERSION_STRING << "; " << embree_isa_report()
-          << "; triangle intersector: "
+        d << "embree " << RTC_VERSION_STRING << "; isa=" << m_isa << " (requested "
+          << m_isa_requested << "); compiled isas: " << join(embree_isas().compiled, " ")
+          << "; cpu targets: " << join(embree_isas().supported, " ")
+          << "; tasking: " << embree_isas().tasking << "; triangle intersector: "
           << (m_robust ? "robust (Pluecker, watertight)" : "default (Moeller-Trumbore)")
           << "; quality=" << m_quality_name
           << "; spheres=" << (m_native_spheres ? "native" : "user") << "; cones=user";
@@ -497,6 +554,8 @@ private:
     }
 
     std::string m_quality_name;
+    std::string m_isa;           ///< the ISA the device runs (isa=auto resolved)
+    std::string m_isa_requested; ///< as given: auto or an ISA name
     RTCBuildQuality m_quality = RTC_BUILD_QUALITY_MEDIUM;
     bool m_robust = false;
     int m_threads = 1;
@@ -538,6 +597,18 @@ ACCELBENCH_REGISTER_ACCELERATOR_EX(
      {"threads", "1", "build threads (rtcCommitScene in a TBB task_arena of N threads), 1..1024"},
      {"spheres", "user",
       "native (RTC_GEOMETRY_TYPE_SPHERE_POINT) or user (our own sphere kernel); cones are "
-      "always user geometry"}});
+      "always user geometry"},
+     {"isa", "auto",
+      "auto (the best this CPU and Embree build have, as Embree picks) | sse2 | sse4.2 | avx | "
+      "avx2 | avx512 (device config isa=; one the CPU or the Embree build lacks is an error)"}});
+
+// The conformance suite and the hard cases also run every other ISA this machine has, so that a
+// CPU with AVX-512 proves the AVX2 and SSE paths too (Embree rounds differently on each).
+ACCELBENCH_REGISTER_VARIANTS("embree", [] {
+    std::vector<std::string> out;
+    const std::vector<std::string> available = available_isas();
+    for (size_t k = 0; k + 1 < available.size(); ++k) out.push_back("embree:isa=" + available[k]);
+    return out;
+});
 
 } // namespace accelbench

@@ -8,15 +8,14 @@
 
 namespace accelbench::conformance {
 
-/// Run case `name` over all registered (non-test-only) accelerators; every recorded failure
-/// becomes a FAIL_CHECK with its context, every warning a WARN.
+/// Run case `name` over all registered (non-test-only) accelerators and their variants on this
+/// machine (Registry::test_matrix: every Embree ISA the CPU has, bvh-wide's scalar path); every
+/// recorded failure becomes a FAIL_CHECK with its context, every warning a WARN.
 inline void run_in_catch(const std::string& name) {
     const Case* c = find_case(name);
     INFO("conformance library case '" << name << "'");
     REQUIRE(c != nullptr);
-    std::vector<std::string> accels;
-    for (const auto* e : Registry::instance().entries()) accels.push_back(e->name);
-    const CaseResult r = run_case(*c, accels);
+    const CaseResult r = run_case(*c, Registry::instance().test_matrix());
     for (const std::string& w : r.warnings) WARN(w);
     for (const std::string& f : r.failures) FAIL_CHECK(f);
     INFO(r.checks << " checks, " << r.failed << " failed"

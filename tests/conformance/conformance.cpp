@@ -3,6 +3,7 @@
 
 #include "core/errors.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -297,6 +298,15 @@ CheckReport check_rays(const Accelerator& accel, const PrimitiveSet& prims,
         }
     }
     return report;
+}
+
+bool t_matches(const Accelerator& accel, const PrimitiveSet& prims, const Ray& ray, float t,
+               float expected) {
+    if (accel.exact()) return t == expected;
+    const double tol = distance_tolerance(prims, ray, expected) /
+                       std::max({std::fabs(ray.direction.x), std::fabs(ray.direction.y),
+                                 std::fabs(ray.direction.z)});
+    return std::fabs(double(t) - double(expected)) <= tol;
 }
 
 std::string unsupported_reason(const std::string& spec, const PrimitiveSet& prims) {

@@ -103,6 +103,11 @@ struct CheckReport {
 CheckReport check_rays(const Accelerator& accel, const PrimitiveSet& prims,
                        const std::vector<Ray>& rays, const std::vector<TraceRecord>& reference,
                        size_t max_lines = 8);
+/// Whether `t` is the distance `expected` along `ray` as `accel` may report it: exactly for own
+/// accelerators; within the cross-check's distance_tolerance (over |d|_inf) for baselines, whose
+/// rounding is their own and differs between the ISAs they pick at run time.
+bool t_matches(const Accelerator& accel, const PrimitiveSet& prims, const Ray& ray, float t,
+               float expected);
 /// Empty when accelerator `name` supports every primitive kind in `prims`, else the reason.
 std::string unsupported_reason(const std::string& name, const PrimitiveSet& prims);
 /// Run `fn(name, accel)` for every accelerator under test built on `prims`, skipping (with a

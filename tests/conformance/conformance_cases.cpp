@@ -76,9 +76,10 @@ ACCELBENCH_CASE("conformance", "conformance: one triangle") {
         Ray r = make_ray({0, 0, 2}, {0, 0, -1});
         Hit hit;
         REQUIRE(accel.intersect(r, hit, nullptr));
+        INFO(describe(hit));
         CHECK(hit.prim == 0);
-        CHECK(hit.t == 2.0f);
-        CHECK(r.tmax == 2.0f);
+        CHECK(t_matches(accel, prims, make_ray({0, 0, 2}, {0, 0, -1}), hit.t, 2.0f));
+        CHECK(same_bits(r.tmax, hit.t));
     });
 }
 
@@ -98,8 +99,9 @@ ACCELBENCH_CASE("conformance",
         Ray r = make_ray({0, 0, 5}, {0, 0, -1});
         Hit hit;
         REQUIRE(accel.intersect(r, hit, nullptr));
+        INFO(describe(hit));
         CHECK(hit.prim == 0);
-        CHECK(hit.t == 4.0f);
+        CHECK(t_matches(accel, prims, make_ray({0, 0, 5}, {0, 0, -1}), hit.t, 4.0f));
     });
 }
 
@@ -167,29 +169,46 @@ ACCELBENCH_CASE("conformance", "conformance: invalid rays miss and leave ray and
 ACCELBENCH_CASE("conformance", "conformance: ray.tmax is set to hit.t and the interval is closed") {
     PrimitiveSet prims;
     prims.add_triangle({-1, -1, 1}, {3, -1, 1}, {-1, 3, 1}, 0); // t == 1 exactly from z=0
+    const Vec3f o(0.25f, 0.25f, 0.0f), d(0, 0, 1);
+    const float below = std::nextafter(1.0f, 0.0f);
     for_each_accelerator(prims, [&](const std::string&, const Accelerator& accel) {
-        Ray r = make_ray({0.25f, 0.25f, 0.0f}, {0, 0, 1});
+        Ray r = make_ray(o, d);
         Hit hit;
         REQUIRE(accel.intersect(r, hit, nullptr));
-        CHECK(hit.t == 1.0f);
+        INFO(describe(hit));
+        CHECK(t_matches(accel, prims, make_ray(o, d), hit.t, 1.0f));
         CHECK(same_bits(r.tmax, hit.t));
 
-        Ray at = make_ray({0.25f, 0.25f, 0.0f}, {0, 0, 1}, 0.0f, 1.0f);
+        // The interval's ends: [0, 1] contains the hit, [0, 1 - ulp] and [1, 1] decide at t == 1
+        // exactly. Our accelerators must answer by the closed-interval rule. A baseline rounds t
+        // its own way (its t may be 1 +- ulp, and Embree compares scaled distances), so at these
+        // ends it is reported as a deviation, not judged.
+        Ray at = make_ray(o, d, 0.0f, 1.0f);
         Hit h1;
-        CHECK(accel.intersect(at, h1, nullptr));
-        CHECK(accel.occluded(make_ray({0.25f, 0.25f, 0.0f}, {0, 0, 1}, 0.0f, 1.0f), nullptr));
-        const float below = std::nextafter(1.0f, 0.0f);
-        Ray short_ray = make_ray({0.25f, 0.25f, 0.0f}, {0, 0, 1}, 0.0f, below);
+        const bool at_hit = accel.intersect(at, h1, nullptr);
+        const bool at_occluded = accel.occluded(make_ray(o, d, 0.0f, 1.0f), nullptr);
+        Ray short_ray = make_ray(o, d, 0.0f, below);
         Hit h2;
-        CHECK_FALSE(accel.intersect(short_ray, h2, nullptr));
-        CHECK_FALSE(
-            accel.occluded(make_ray({0.25f, 0.25f, 0.0f}, {0, 0, 1}, 0.0f, below), nullptr));
-        Ray from_one = make_ray({0.25f, 0.25f, 0.0f}, {0, 0, 1}, 1.0f, 1.0f);
+        const bool short_hit = accel.intersect(short_ray, h2, nullptr);
+        const bool short_occluded = accel.occluded(make_ray(o, d, 0.0f, below), nullptr);
+        Ray from_one = make_ray(o, d, 1.0f, 1.0f);
         Hit h3;
-        if (accel.exact())
-            CHECK(accel.intersect(from_one, h3, nullptr));
-        else if (!accel.intersect(from_one, h3, nullptr))
-            WARN("baseline deviation: misses t == tmin == tmax == 1 (its own interval rule)");
+        const bool from_one_hit = accel.intersect(from_one, h3, nullptr);
+        if (accel.exact()) {
+            CHECK(at_hit);
+            CHECK(at_occluded);
+            CHECK_FALSE(short_hit);
+            CHECK_FALSE(short_occluded);
+            CHECK(from_one_hit);
+        } else {
+            CHECK(at_hit == at_occluded); // its own answers agree with each other
+            CHECK(short_hit == short_occluded);
+            if (!at_hit || short_hit || !from_one_hit)
+                WARN("baseline deviation at t == 1 (its own rounding and interval rule): [0, 1] "
+                     << (at_hit ? "hit" : "miss") << ", [0, 1 - ulp] "
+                     << (short_hit ? "hit" : "miss") << ", [1, 1] "
+                     << (from_one_hit ? "hit" : "miss") << "; its t = " << hex(hit.t));
+        }
     });
 }
 
@@ -204,7 +223,8 @@ ACCELBENCH_CASE("conformance",
             Hit hit;
             INFO(describe(r));
             REQUIRE(accel.intersect(r, hit, nullptr));
-            CHECK(hit.t == 1.0f);
+            INFO(describe(hit));
+            CHECK(t_matches(accel, prims, make_ray({x, 0.0f, 0.0f}, {0, 0, 1}), hit.t, 1.0f));
             if (accel.exact())
                 CHECK(hit.prim == 1u); // the tie rule
             else

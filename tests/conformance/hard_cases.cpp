@@ -31,17 +31,6 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr double kPiD = 3.14159265358979323846;
 
-/// Ulp-based closeness for the explicit expectations of the table: exact for our own
-/// accelerators, the baseline tolerance otherwise.
-bool t_matches(const Accelerator& accel, const PrimitiveSet& prims, const Ray& ray, float got,
-               float expected) {
-    if (accel.exact()) return got == expected;
-    const double tol = distance_tolerance(prims, ray, expected) /
-                       std::max({std::fabs(ray.direction.x), std::fabs(ray.direction.y),
-                                 std::fabs(ray.direction.z)});
-    return std::fabs(double(got) - double(expected)) <= tol;
-}
-
 /// Trace one ray; returns the record (intersect then occluded).
 TraceRecord shoot(const Accelerator& accel, const Ray& ray) {
     return trace(accel, ray);
