@@ -61,6 +61,22 @@ Runner add_bench_command(CLI::App& app) {
     cmd->add_option("--min-time", cfg->min_time, "Minimum time per benchmark, seconds")
         ->capture_default_str()
         ->check(CLI::Range(0.001, 1000.0));
+    cmd->add_option("--repetitions", cfg->repetitions,
+                    "Timed rounds per scene; above 1, one untimed warm-up round first, then the "
+                    "accelerators of a scene interleaved round after round; writes Google "
+                    "Benchmark's per-repetition runs and mean/median/stddev/cv aggregates, and "
+                    "accelbench.ratios with the median of the paired ratios and its interval")
+        ->capture_default_str()
+        ->check(CLI::Range(size_t(1), size_t(1000)));
+    cmd->add_option("--ratio-reference", cfg->ratio_reference,
+                    "Accelerator (name) the ratios are taken against: each of its specs in the "
+                    "run is a reference")
+        ->capture_default_str();
+    cmd->add_option("--same-isa", cfg->same_isa,
+                    "Also time the ratio reference at this ISA (its isa= parameter) when its "
+                    "default runs another on this CPU, so ratios at our own SIMD code's ISA "
+                    "exist beside the native ones; off: only what --accels says")
+        ->capture_default_str();
     cmd->add_option("--reference", cfg->reference, "Reference of the pre-check")
         ->capture_default_str();
     cmd->add_option("--out", *out, "Google Benchmark JSON output")->capture_default_str();

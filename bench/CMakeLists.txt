@@ -1,5 +1,5 @@
 # The benchmark matrix runner (used by `accelbench bench` and `accelbench report`).
-add_library(accelbench_bench_matrix STATIC matrix.cpp)
+add_library(accelbench_bench_matrix STATIC matrix.cpp statistics.cpp)
 target_link_libraries(accelbench_bench_matrix
   PUBLIC accelbench_accel_api
   PRIVATE accelbench_app_support accelbench_loaders accelbench_integrators benchmark::benchmark

@@ -1,5 +1,7 @@
 #include "bench/matrix.h"
 
+#include "bench/statistics.h"
+
 #include "accel/api/compare.h"
 #include "apps/app.h"
 #include "core/errors.h"
@@ -20,7 +22,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <time.h>
@@ -177,10 +181,250 @@ void trace_batch(const Accelerator& accel, const std::vector<Ray>& rays, size_t 
     hits += n.load();
 }
 
+/// Names of the untimed warm-up round's benchmarks (dropped from the output).
+constexpr const char* kWarmupPrefix = "warmup/";
+
+/// One benchmark of the matrix: what it times and how, and what it is for the ratios.
+struct Job {
+    std::string name;  ///< as written in the JSON ("trace/S/A/primary", "build/S/A")
+    size_t kind = 0;   ///< 0 build, then per ray class k: 1 + 2k trace, 2 + 2k occluded
+    std::string scene; ///< short scene name
+    std::string accel; ///< the pair's label in names
+    std::string query; ///< build | trace | occluded
+    std::string rays;  ///< ray class (empty for builds)
+    const Pair* pair = nullptr;
+    benchmark::TimeUnit unit = benchmark::kMicrosecond;
+    bool real_time = false;   ///< UseRealTime (threaded traces: names end in /real_time)
+    bool manual_once = false; ///< Iterations(1) + manual time (a build that outlasts min_time)
+    std::function<void(benchmark::State&)> run;
+    /// For manual_once builds, the later rounds: a fresh build timed each round (empty: run).
+    std::function<void(benchmark::State&)> run_again;
+};
+
+/// Register one job under `name`; `again`: a later round (run_again where there is one).
+void register_job(const Job& j, const std::string& name, bool again) {
+    auto fn = again && j.run_again ? j.run_again : j.run;
+    auto* b = benchmark::RegisterBenchmark(name.c_str(), std::move(fn));
+    b->Unit(j.unit);
+    if (j.manual_once || (again && j.run_again)) b->Iterations(1)->UseManualTime();
+    if (j.real_time) b->UseRealTime();
+}
+
+/// Register a scene's jobs and return how many runs that makes. One round: in pair order, as
+/// always. Several: an untimed warm-up round, then `repetitions` rounds, each going through the
+/// benchmark kinds (build, trace/primary, occluded/primary, ...) and, within a kind, through
+/// every accelerator of the scene (A B C A B C ...), so that the two sides of a ratio are
+/// timed next to each other in every round. A pair that failed its pre-check is registered
+/// once (it only reports its error).
+size_t register_scene_jobs(const std::vector<Job>& jobs, size_t repetitions) {
+    if (repetitions <= 1) {
+        for (const Job& j : jobs) register_job(j, j.name, false);
+        return jobs.size();
+    }
+    std::vector<const Job*> order;
+    for (const Job& j : jobs) order.push_back(&j);
+    std::stable_sort(order.begin(), order.end(),
+                     [](const Job* a, const Job* b) { return a->kind < b->kind; });
+    size_t runs = 0;
+    for (const Job* j : order)
+        if (j->pair->check_ok) {
+            register_job(*j, kWarmupPrefix + j->name, false);
+            ++runs;
+        }
+    for (size_t round = 0; round < repetitions; ++round)
+        for (const Job* j : order)
+            if (j->pair->check_ok || round == 0) {
+                register_job(*j, j->name, round > 0);
+                ++runs;
+            }
+    return runs;
+}
+
+/// Keys of a Google Benchmark run that are not counters.
+bool is_run_key(const std::string& key) {
+    static const char* const kKeys[] = {"name",
+                                        "family_index",
+                                        "per_family_instance_index",
+                                        "run_name",
+                                        "run_type",
+                                        "repetitions",
+                                        "repetition_index",
+                                        "threads",
+                                        "iterations",
+                                        "time_unit",
+                                        "error_occurred",
+                                        "error_message",
+                                        "aggregate_name",
+                                        "aggregate_unit",
+                                        "label"};
+    return std::find_if(std::begin(kKeys), std::end(kKeys),
+                        [&](const char* k) { return key == k; }) != std::end(kKeys);
+}
+
+/// The benchmarks as Google Benchmark's --benchmark_repetitions writes them: warm-up runs
+/// dropped; with repetitions, each benchmark's rounds numbered as its repetitions (sharing the
+/// first round's family index) and followed by its mean, median, stddev and cv aggregates over
+/// the real and CPU times and every counter.
+json collect_repetitions(const json& runs, size_t repetitions) {
+    std::vector<std::string> order;
+    std::map<std::string, std::vector<json>> by_name;
+    for (const json& b : runs) {
+        const std::string name = b.value("name", std::string());
+        if (name.rfind(kWarmupPrefix, 0) == 0) continue;
+        if (!by_name.count(name)) order.push_back(name);
+        by_name[name].push_back(b);
+    }
+    json out = json::array();
+    for (const std::string& name : order) {
+        std::vector<json>& group = by_name[name];
+        if (repetitions <= 1 || group.front().value("error_occurred", false)) {
+            for (json& b : group) out.push_back(std::move(b));
+            continue;
+        }
+        const json family = group.front().value("family_index", json());
+        for (size_t k = 0; k < group.size(); ++k) {
+            json& b = group[k];
+            b["run_name"] = name;
+            b["run_type"] = "iteration";
+            b["repetitions"] = group.size();
+            b["repetition_index"] = k;
+            if (!family.is_null()) b["family_index"] = family;
+            b["per_family_instance_index"] = 0;
+            out.push_back(b);
+        }
+        std::vector<std::string> fields;
+        for (const auto& [key, value] : group.front().items())
+            if (!is_run_key(key) && value.is_number()) fields.push_back(key);
+        std::map<std::string, Aggregates> agg;
+        for (const std::string& f : fields) {
+            std::vector<double> values;
+            for (const json& b : group) values.push_back(b.value(f, 0.0));
+            agg[f] = aggregate(values);
+        }
+        for (const char* which : {"mean", "median", "stddev", "cv"}) {
+            json a = group.front();
+            a["name"] = name + "_" + which;
+            a["run_name"] = name;
+            a["run_type"] = "aggregate";
+            a["repetitions"] = group.size();
+            a.erase("repetition_index");
+            a["aggregate_name"] = which;
+            a["aggregate_unit"] = std::string(which) == "cv" ? "percentage" : "time";
+            a["iterations"] = group.size();
+            for (const std::string& f : fields) {
+                const Aggregates& g = agg[f];
+                const std::string w = which;
+                a[f] = w == "mean"     ? g.mean
+                       : w == "median" ? g.median
+                       : w == "stddev" ? g.stddev
+                                       : g.cv;
+            }
+            out.push_back(std::move(a));
+        }
+    }
+    return out;
+}
+
+/// The `isa=` token of an accelerator's info details ("...; isa=avx512 (...)"), or empty.
+std::string details_isa(const std::string& details) {
+    const size_t at = details.find("isa=");
+    if (at == std::string::npos) return {};
+    const size_t end = details.find_first_of(" ;,)", at + 4);
+    return details.substr(at + 4, end == std::string::npos ? std::string::npos : end - at - 4);
+}
+
+/// Per-round values of one benchmark's `field` (iteration runs, in round order).
+std::vector<double> round_values(const std::map<std::string, std::vector<const json*>>& runs,
+                                 const std::string& name, const char* field) {
+    std::vector<double> out;
+    const auto it = runs.find(name);
+    if (it == runs.end()) return out;
+    for (const json* b : it->second)
+        if (b->contains(field) && (*b)[field].is_number()) out.push_back((*b)[field].get<double>());
+    return out;
+}
+
+/// accelbench.ratios (trace and occluded: Mrays/s over the reference's) or, with `builds`,
+/// accelbench.build_ratios (build_ms over the reference's): one entry per scene, accelerator,
+/// reference pair (every pair of cfg.ratio_reference in the scene) and, for traces, query and
+/// ray class; the median of the per-round ratios with its interval.
+json ratios(const json& runs, const std::vector<Job>& jobs, const BenchConfig& cfg, bool builds) {
+    std::map<std::string, std::vector<const json*>> by_name;
+    for (const json& b : runs)
+        if (b.value("run_type", std::string("iteration")) == "iteration" &&
+            !b.value("error_occurred", false))
+            by_name[b.value("name", std::string())].push_back(&b);
+    const auto is_reference = [&](const Job& j) {
+        return j.pair->spec.substr(0, j.pair->spec.find(':')) == cfg.ratio_reference;
+    };
+    const char* field = builds ? "build_ms" : "Mrays_per_s";
+    const std::string suffix = cfg.threads > 1 && !builds ? "/real_time" : "";
+    json out = json::array();
+    for (const Job& ref : jobs) {
+        if (!is_reference(ref) || (ref.query == "build") != builds) continue;
+        const std::vector<double> r = round_values(by_name, ref.name + suffix, field);
+        if (r.empty()) continue;
+        for (const Job& j : jobs) {
+            if (j.scene != ref.scene || j.kind != ref.kind || &j == &ref) continue;
+            const std::vector<double> a = round_values(by_name, j.name + suffix, field);
+            if (a.size() != r.size()) continue;
+            std::vector<double> paired;
+            for (size_t k = 0; k < a.size(); ++k)
+                if (r[k] > 0.0 && a[k] > 0.0) paired.push_back(a[k] / r[k]);
+            if (paired.size() != a.size()) continue;
+            const MedianInterval m = median_interval(paired);
+            json e = {{"scene", j.scene},
+                      {"accel", j.accel},
+                      {"spec", j.pair->spec},
+                      {"reference", ref.accel},
+                      {"reference_spec", ref.pair->spec},
+                      {"reference_isa", details_isa(ref.pair->info.details)}};
+            if (!builds) {
+                e["query"] = j.query;
+                e["rays"] = j.rays;
+            }
+            e["repetitions"] = paired.size();
+            e["median"] = m.median;
+            e["ci95"] = m.rank ? json::array({m.low, m.high}) : json();
+            e["ci_level"] = m.rank ? json(m.level) : json();
+            e["per_round"] = paired;
+            out.push_back(std::move(e));
+        }
+    }
+    return out;
+}
+
 } // namespace
 
+std::vector<std::string> bench_specs(const BenchConfig& cfg) {
+    std::vector<std::string> specs = Registry::instance().expand(cfg.accels);
+    if (cfg.same_isa.empty() || cfg.same_isa == "off") return specs;
+    const AcceleratorEntry* ref = Registry::instance().find(cfg.ratio_reference);
+    if (!ref || std::none_of(ref->params.begin(), ref->params.end(),
+                             [](const ParamSpec& p) { return p.key == "isa"; }))
+        return specs;
+    const std::string same = cfg.ratio_reference + ":isa=" + cfg.same_isa;
+    for (const std::string& s : specs)
+        if (s.rfind(cfg.ratio_reference + ":", 0) == 0 && s.find("isa=") != std::string::npos)
+            return specs; // the caller chose the reference's ISAs
+    for (size_t i = 0; i < specs.size(); ++i) {
+        if (specs[i] != cfg.ratio_reference) continue;
+        std::string native, wanted;
+        try {
+            native = details_isa(Registry::instance().create(specs[i]).accel->info().details);
+            wanted = details_isa(Registry::instance().create(same).accel->info().details);
+        } catch (const UsageError&) {
+            return specs; // this machine cannot run that ISA: the native ratio is the same-ISA one
+        }
+        if (!native.empty() && native != wanted) specs.insert(specs.begin() + long(i) + 1, same);
+        return specs;
+    }
+    return specs;
+}
+
 size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
-    const std::vector<std::string> specs = Registry::instance().expand(cfg.accels);
+    if (cfg.repetitions < 1) throw UsageError("--repetitions must be at least 1");
+    const std::vector<std::string> specs = bench_specs(cfg);
     std::vector<std::unique_ptr<Scene>> scenes;
     std::vector<std::vector<RaySet>> ray_sets;
     std::vector<std::unique_ptr<Pair>> pairs;
@@ -195,6 +439,11 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                       {"seed", cfg.seed},
                       {"threads", cfg.threads},
                       {"min_time", cfg.min_time},
+                      {"repetitions", cfg.repetitions},
+                      {"warmup_rounds", cfg.repetitions > 1 ? 1 : 0},
+                      {"ratio_reference", cfg.ratio_reference},
+                      {"same_isa", cfg.same_isa},
+                      {"specs", specs},
                       {"reference", cfg.reference},
                       {"work_budget", cfg.work_budget},
                       {"min_capped_rays", kMinCappedRays},
@@ -206,7 +455,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     meta["pairs"] = json::array();
     size_t failed_pairs = 0;
     size_t benchmarks = 0;
-    std::vector<std::string> timed_once; // build benchmarks with Iterations(1), manual time
+    std::vector<Job> jobs; // every benchmark of the matrix, for the repetitions and ratios
 
     // The share of the matrix to run; the whole scene list is recorded so that `merge` can
     // tell shards of one matrix from shards of another.
@@ -274,6 +523,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
         jscene["ray_classes"] = rc;
         meta["scenes"].push_back(jscene);
 
+        std::vector<Job> scene_jobs; // this scene's benchmarks, in pair order
         for (const std::string& spec : specs) {
             auto pair = std::make_unique<Pair>();
             pair->scene = scene.get();
@@ -491,53 +741,63 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             Pair* p = pair.get();
             const std::string base = sname + "/" + p->name;
             const double prims_n = double(std::max<size_t>(1, scene->prims.size()));
-            auto* bb = benchmark::RegisterBenchmark(
-                ("build/" + base).c_str(), [p, prims_n](benchmark::State& state) {
-                    if (!p->check_ok) {
-                        state.SkipWithError(p->check_message.c_str());
-                        return;
-                    }
-                    if (p->timed_once) {
-                        // One build already took longer than --min-time: report it (wall clock)
-                        // rather than build again.
-                        for (auto _ : state) state.SetIterationTime(p->build_wall);
-                        state.counters["build_ms"] = p->info.build_seconds * 1e3;
-                        state.counters["bytes"] = double(p->info.bytes);
-                        state.counters["bytes_per_prim"] = double(p->info.bytes) / prims_n;
-                        state.counters["nodes"] = double(p->info.nodes);
-                        state.counters["refs_per_prim"] = p->info.refs_per_prim;
-                        state.counters["sah_cost"] = p->info.sah_cost;
-                        state.counters["depth"] = double(p->info.depth);
-                        return;
-                    }
+            const auto build_counters = [prims_n](benchmark::State& state, const AccelInfo& info) {
+                state.counters["build_ms"] = info.build_seconds * 1e3;
+                state.counters["bytes"] = double(info.bytes);
+                state.counters["bytes_per_prim"] = double(info.bytes) / prims_n;
+                state.counters["nodes"] = double(info.nodes);
+                state.counters["refs_per_prim"] = info.refs_per_prim;
+                state.counters["sah_cost"] = info.sah_cost;
+                state.counters["depth"] = double(info.depth);
+            };
+            Job build_job;
+            build_job.name = "build/" + base;
+            build_job.scene = sname;
+            build_job.accel = p->name;
+            build_job.query = "build";
+            build_job.pair = p;
+            build_job.unit = benchmark::kMillisecond;
+            build_job.manual_once = p->timed_once;
+            build_job.run = [p, build_counters](benchmark::State& state) {
+                if (!p->check_ok) {
+                    state.SkipWithError(p->check_message.c_str());
+                    return;
+                }
+                if (p->timed_once) {
+                    // One build already took longer than --min-time: report it (wall clock)
+                    // rather than build again.
+                    for (auto _ : state) state.SetIterationTime(p->build_wall);
+                    build_counters(state, p->info);
+                    return;
+                }
+                AccelInfo info;
+                for (auto _ : state) {
+                    AcceleratorInstance fresh = Registry::instance().create(p->spec);
+                    fresh.accel->build(p->scene->prims);
+                    info = fresh.accel->info();
+                    state.PauseTiming();
+                    fresh.accel.reset(); // destruction is not part of the build
+                    state.ResumeTiming();
+                }
+                build_counters(state, info);
+            };
+            // In later rounds a build timed once is timed afresh, so that its rounds differ.
+            if (p->timed_once)
+                build_job.run_again = [p, build_counters](benchmark::State& state) {
                     AccelInfo info;
                     for (auto _ : state) {
+                        const auto t0 = std::chrono::steady_clock::now();
                         AcceleratorInstance fresh = Registry::instance().create(p->spec);
                         fresh.accel->build(p->scene->prims);
+                        state.SetIterationTime(seconds_since(t0));
                         info = fresh.accel->info();
-                        state.PauseTiming();
-                        fresh.accel.reset(); // destruction is not part of the build
-                        state.ResumeTiming();
                     }
-                    state.counters["build_ms"] = info.build_seconds * 1e3;
-                    state.counters["bytes"] = double(info.bytes);
-                    state.counters["bytes_per_prim"] = double(info.bytes) / prims_n;
-                    state.counters["nodes"] = double(info.nodes);
-                    state.counters["refs_per_prim"] = info.refs_per_prim;
-                    state.counters["sah_cost"] = info.sah_cost;
-                    state.counters["depth"] = double(info.depth);
-                });
-            bb->Unit(benchmark::kMillisecond);
-            if (p->timed_once) {
-                bb->Iterations(1)->UseManualTime();
-                timed_once.push_back("build/" + base);
-            }
-            ++benchmarks;
+                    build_counters(state, info);
+                };
+            scene_jobs.push_back(std::move(build_job));
             const json& pwork = meta["pairs"].back()["work_per_ray"];
             for (size_t k = 0; k < sets.size(); ++k) {
                 for (bool occlusion : {false, true}) {
-                    const std::string bname =
-                        std::string(occlusion ? "occluded/" : "trace/") + base + "/" + sets[k].name;
                     const size_t set_index = k;
                     const json w = pwork[sets[k].name];
                     const int threads = cfg.threads;
@@ -548,53 +808,61 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                         batch * size_t(std::max(1, threads)) * (threads > 1 ? 16 : 1);
                     const size_t scene_index = scenes.size();
                     auto* sets_owner = &ray_sets;
-                    auto* b =
-                        benchmark::RegisterBenchmark(bname.c_str(), [=](benchmark::State& state) {
-                            if (!p->check_ok) {
-                                state.SkipWithError(p->check_message.c_str());
-                                return;
-                            }
-                            const std::vector<Ray>& rays =
-                                (*sets_owner)[scene_index][set_index].rays;
-                            if (rays.empty()) {
-                                state.SkipWithError("no rays in this class");
-                                return;
-                            }
-                            std::unique_ptr<tbb::task_arena> arena;
-                            if (threads > 1) arena = std::make_unique<tbb::task_arena>(threads);
-                            size_t cursor = 0;
-                            uint64_t hits = 0, traced = 0;
-                            for (auto _ : state) {
-                                trace_batch(*p->accel, rays, cursor, pair_batch, occlusion, threads,
-                                            arena.get(), hits);
-                                cursor = (cursor + pair_batch) % rays.size();
-                                traced += pair_batch;
-                            }
-                            benchmark::DoNotOptimize(hits);
-                            state.counters["Mrays_per_s"] = benchmark::Counter(
-                                double(traced) / 1e6, benchmark::Counter::kIsRate);
-                            state.counters["rays"] = double(traced);
-                            state.counters["hit_fraction"] =
-                                double(hits) / double(std::max<uint64_t>(1, traced));
-                            const char* steps =
-                                occlusion ? "occluded_traversal_steps" : "traversal_steps";
-                            const char* tests =
-                                occlusion ? "occluded_intersection_tests" : "intersection_tests";
-                            state.counters["traversal_steps_per_ray"] = w.at(steps).get<double>();
-                            state.counters["intersection_tests_per_ray"] =
-                                w.at(tests).get<double>();
-                            state.counters["leaves_per_ray"] = w.at("leaves_visited").get<double>();
-                            state.counters["threads"] = threads;
-                        });
+                    Job job;
+                    job.name =
+                        std::string(occlusion ? "occluded/" : "trace/") + base + "/" + sets[k].name;
+                    job.kind = 1 + 2 * k + (occlusion ? 1 : 0);
+                    job.scene = sname;
+                    job.accel = p->name;
+                    job.query = occlusion ? "occluded" : "trace";
+                    job.rays = sets[k].name;
+                    job.pair = p;
                     // Single-threaded figures use CPU time (robust on a shared machine); with
                     // threads the wall clock is what scales (names then end in /real_time).
-                    b->Unit(benchmark::kMicrosecond);
-                    if (threads > 1) b->UseRealTime();
-                    benchmarks += 1;
+                    job.unit = benchmark::kMicrosecond;
+                    job.real_time = threads > 1;
+                    job.run = [=](benchmark::State& state) {
+                        if (!p->check_ok) {
+                            state.SkipWithError(p->check_message.c_str());
+                            return;
+                        }
+                        const std::vector<Ray>& rays = (*sets_owner)[scene_index][set_index].rays;
+                        if (rays.empty()) {
+                            state.SkipWithError("no rays in this class");
+                            return;
+                        }
+                        std::unique_ptr<tbb::task_arena> arena;
+                        if (threads > 1) arena = std::make_unique<tbb::task_arena>(threads);
+                        size_t cursor = 0;
+                        uint64_t hits = 0, traced = 0;
+                        for (auto _ : state) {
+                            trace_batch(*p->accel, rays, cursor, pair_batch, occlusion, threads,
+                                        arena.get(), hits);
+                            cursor = (cursor + pair_batch) % rays.size();
+                            traced += pair_batch;
+                        }
+                        benchmark::DoNotOptimize(hits);
+                        state.counters["Mrays_per_s"] =
+                            benchmark::Counter(double(traced) / 1e6, benchmark::Counter::kIsRate);
+                        state.counters["rays"] = double(traced);
+                        state.counters["hit_fraction"] =
+                            double(hits) / double(std::max<uint64_t>(1, traced));
+                        const char* steps =
+                            occlusion ? "occluded_traversal_steps" : "traversal_steps";
+                        const char* tests =
+                            occlusion ? "occluded_intersection_tests" : "intersection_tests";
+                        state.counters["traversal_steps_per_ray"] = w.at(steps).get<double>();
+                        state.counters["intersection_tests_per_ray"] = w.at(tests).get<double>();
+                        state.counters["leaves_per_ray"] = w.at("leaves_visited").get<double>();
+                        state.counters["threads"] = threads;
+                    };
+                    scene_jobs.push_back(std::move(job));
                 }
             }
             pairs.push_back(std::move(pair));
         }
+        benchmarks += register_scene_jobs(scene_jobs, cfg.repetitions);
+        for (Job& j : scene_jobs) jobs.push_back(std::move(j));
         scenes.push_back(std::move(scene));
         ray_sets.push_back(std::move(sets));
     }
@@ -626,15 +894,29 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     in.close();
     // Google Benchmark names builds timed once "build/S/A/iterations:1/manual_time"; the
     // contract is "build/S/A" (the entry's "iterations" and the pair's "build_timed_once" say
-    // how it was timed).
-    if (result.contains("benchmarks"))
+    // how it was timed). Warm-up rounds are dropped, repeated rounds become repetitions.
+    if (result.contains("benchmarks")) {
+        std::map<std::string, std::string> contract_name;
+        for (const Job& j : jobs)
+            if (j.manual_once || cfg.repetitions > 1)
+                for (const std::string& prefix : {std::string(), std::string(kWarmupPrefix)})
+                    contract_name[prefix + j.name + "/iterations:1/manual_time"] = prefix + j.name;
         for (json& b : result["benchmarks"])
             for (const char* key : {"name", "run_name"}) {
                 if (!b.contains(key) || !b[key].is_string()) continue;
-                const std::string n = b[key].get<std::string>();
-                for (const std::string& base : timed_once)
-                    if (n.rfind(base + "/iterations:1", 0) == 0) b[key] = base;
+                const auto it = contract_name.find(b[key].get<std::string>());
+                if (it != contract_name.end()) b[key] = it->second;
             }
+        result["benchmarks"] = collect_repetitions(result["benchmarks"], cfg.repetitions);
+        meta["ratios"] = ratios(result["benchmarks"], jobs, cfg, false);
+        meta["build_ratios"] = ratios(result["benchmarks"], jobs, cfg, true);
+        meta["ratio_interval"] = {
+            {"method", "distribution-free order-statistic interval of the median of the paired "
+                       "per-round ratios: [x_(k), x_(n+1-k)] with the largest k whose coverage "
+                       "1 - 2 P(Binomial(n, 1/2) <= k-1) is at least 95 % (for n <= 5: k = 1, "
+                       "the range, covering 1 - 2^(1-n))"},
+            {"nominal", 0.95}};
+    }
     meta["timings"] = {{"setup_seconds", setup_seconds},
                        {"benchmark_seconds", seconds_since(matrix_start) - setup_seconds}};
     result["accelbench"] = meta;

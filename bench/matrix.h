@@ -19,6 +19,18 @@ struct BenchConfig {
     uint64_t seed = 1;
     int threads = 1;       ///< threads tracing one batch (1: fair per-core figures)
     double min_time = 0.2; ///< Google Benchmark --benchmark_min_time, seconds
+    /// Timed rounds per scene (after one untimed warm-up round when > 1): every benchmark of
+    /// the scene's accelerators in turn, round after round, so that drift hits all alike; the
+    /// JSON then has Google Benchmark's per-repetition entries and aggregates, and
+    /// "accelbench.ratios" the median of the paired per-round ratios with an interval.
+    size_t repetitions = 1;
+    /// Accelerator (registered name) the ratios are taken against: every pair of that
+    /// accelerator in a scene is a reference.
+    std::string ratio_reference = "embree";
+    /// Also time the ratio reference at this ISA (its `isa` parameter) when its default runs
+    /// another one, so that ratios at the ISA of our own SIMD code exist beside the native ones
+    /// (empty: off). avx2 is the widest ISA bvh-wide uses.
+    std::string same_isa = "avx2";
     std::string reference = "linear";
     bool progress = true;
     size_t shard_index = 0; ///< 1-based shard to run (0: the whole matrix)
@@ -61,6 +73,10 @@ std::vector<size_t> shard_scene_indices(size_t scene_count, const Shard& shard);
 /// The short scene name used in benchmark names and result files: the file stem, or the
 /// generator spec with ':' replaced by '-' (spd:balls:4 -> spd-balls-4).
 std::string bench_scene_name(const std::string& scene_arg);
+
+/// The specs `config.accels` expands to, with the ratio reference at `config.same_isa` added
+/// after its default when that default runs another ISA on this machine.
+std::vector<std::string> bench_specs(const BenchConfig& config);
 
 /// Run the matrix and write Google Benchmark's JSON (with an extra "accelbench" object: the
 /// provenance, scene hashes, accelerator infos and the pre-check results) to `out_path`.

@@ -8,8 +8,8 @@ packages=(
   libembree-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libglm-dev libtbb-dev
   libopenimageio-dev openimageio-tools libopencv-core-dev   # OIIO's CMake config needs the last two
-  libbenchmark-dev catch2 nlohmann-json3-dev libcli11-dev zlib1g-dev
-  python3 python3-matplotlib python3-numpy                  # the report generator
+  libbenchmark-dev libbenchmark-tools catch2 nlohmann-json3-dev libcli11-dev zlib1g-dev
+  python3 python3-matplotlib python3-numpy python3-scipy    # the report; scipy: compare.py U test
   slurm-wlm munge                                           # tests/slurm: a local Slurm cluster
 )
 

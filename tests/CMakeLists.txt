@@ -26,7 +26,7 @@ foreach(src IN LISTS test_sources)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE accelbench_catch_main accelbench_test_support accelbench_accelerators
                         accelbench_loaders accelbench_integrators accelbench_scene_generators
-                        TBB::tbb)
+                        accelbench_bench_matrix TBB::tbb)
   add_dependencies(${name} accelbench)
   set(label unit)
   if(name MATCHES "hard_cases")
