@@ -621,10 +621,20 @@ TEST_CASE("embree: isa= runs each ISA the CPU has, names it, and refuses the oth
                                                                    {"avx512", "avx512f"}};
     const PrimitiveSet prims = random_soup(8, 300, 0.1f);
     const std::vector<std::string> matrix = Registry::instance().test_matrix();
+    // What this CPU has, less what ACCELBENCH_EMBREE_MAX_ISA hides (.ci/run emulates an
+    // AVX2-only CPU with it).
+    const char* cap = std::getenv("ACCELBENCH_EMBREE_MAX_ISA");
+    std::map<std::string, bool> has;
+    bool capped = false;
+    for (const auto& [isa, flag] : isas) {
+        has[isa] = cpu_flag(flag) && !capped;
+        capped = capped || (cap && isa == cap);
+    }
     std::string native;
     for (const auto& [isa, flag] : isas) {
-        INFO("isa=" << isa << ", cpu flag " << flag << ": " << cpu_flag(flag));
-        if (!cpu_flag(flag)) {
+        INFO("isa=" << isa << ", cpu flag " << flag << ": " << cpu_flag(flag)
+                    << ", cap: " << (cap ? cap : "none"));
+        if (!has[isa]) {
             CHECK_THROWS_WITH(Registry::instance().create("embree:isa=" + isa),
                               Catch::Matchers::Contains("is not available on this machine"));
             continue;
@@ -640,10 +650,11 @@ TEST_CASE("embree: isa= runs each ISA the CPU has, names it, and refuses the oth
     CHECK(test::build("embree", prims).accel->info().details.find("isa=" + native + " ") !=
           std::string::npos);
     for (const auto& [isa, flag] : isas) {
+        (void)flag;
         const bool listed =
             std::find(matrix.begin(), matrix.end(), "embree:isa=" + isa) != matrix.end();
         INFO("embree:isa=" << isa << " in the test matrix: " << listed);
-        CHECK(listed == (cpu_flag(flag) && isa != native));
+        CHECK(listed == (has[isa] && isa != native));
     }
     CHECK_THROWS_AS(Registry::instance().create("embree:isa=avx1024"), UsageError);
 }

@@ -182,7 +182,10 @@ TEST_CASE("bench: on an AVX-512 CPU, Embree is also timed at bvh-wide's ISA", "[
                              p.at("info").at("details").get<std::string>());
     INFO("Embree pairs:");
     for (const auto& e : embree) INFO(e);
-    const bool avx512 = test::run_command("grep -qw avx512f /proc/cpuinfo").exit_code == 0;
+    // Whether Embree's default runs AVX-512 here (this CPU, or ACCELBENCH_EMBREE_MAX_ISA).
+    const std::string native = Registry::instance().create("embree").accel->info().details;
+    const bool avx512 = native.find("isa=avx512 ") != std::string::npos;
+    INFO(native);
     REQUIRE(embree.size() == (avx512 ? 2u : 1u));
     if (avx512) {
         CHECK(embree[1].rfind("embree:isa=avx2 | ", 0) == 0);
