@@ -19,6 +19,8 @@ option(ACCELBENCH_BUILD_BENCH "Build the kernel micro-benchmarks (the matrix run
 # IEEE semantics everywhere: no fast-math, and no FMA contraction, so that the same kernel
 # gives the same bits in every translation unit (hits must be bit-identical across accelerators).
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
+# Link only the shared libraries a binary uses (start-up time; issue 19).
+add_link_options(LINKER:--as-needed)
 if(ACCELBENCH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)

@@ -10,3 +10,12 @@ if(ACCELBENCH_BUILD_BENCH)
   add_executable(accelbench_bench_kernels kernels.cpp)
   target_link_libraries(accelbench_bench_kernels PRIVATE accelbench_core benchmark::benchmark)
 endif()
+
+# Start-up time of the program (spawns build/apps/accelbench; issue 19).
+if(ACCELBENCH_BUILD_BENCH)
+  add_executable(accelbench_bench_startup startup.cpp)
+  target_link_libraries(accelbench_bench_startup PRIVATE benchmark::benchmark)
+  target_compile_definitions(accelbench_bench_startup PRIVATE
+    ACCELBENCH_CLI="$<TARGET_FILE:accelbench>" ACCELBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(accelbench_bench_startup accelbench)
+endif()

@@ -1,19 +1,73 @@
 #include "core/image.h"
 
 #include "core/errors.h"
+#include "core/image_module.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <string>
+#include <vector>
 
 namespace accelbench {
 
 static float srgb_encode(float linear) {
     const float c = std::clamp(linear, 0.0f, 1.0f);
     return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+/// The image module's writer, opened on first use: $ACCELBENCH_IMAGE_MODULE if set (and then only
+/// that), else
+/// ACCELBENCH_IMAGE_MODULE_INSTALL_DIR beside the executable (an installed tree), else the
+/// build tree's module. Throws UsageError naming every place it looked.
+static accelbench_image_write_fn image_writer() {
+    static std::once_flag once;
+    static accelbench_image_write_fn fn = nullptr;
+    static std::string failure;
+    std::call_once(once, [] {
+        std::vector<std::string> candidates;
+        const char* env = std::getenv("ACCELBENCH_IMAGE_MODULE");
+        if (env && *env) candidates.push_back(env); // when set, the only place to look
+        std::error_code ec;
+        const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+        if (!(env && *env) && !ec)
+            candidates.push_back((exe.parent_path() / ACCELBENCH_IMAGE_MODULE_INSTALL_DIR /
+                                  ACCELBENCH_IMAGE_MODULE_NAME)
+                                     .lexically_normal()
+                                     .string());
+#ifdef ACCELBENCH_IMAGE_MODULE_BUILD_PATH
+        if (!(env && *env)) candidates.push_back(ACCELBENCH_IMAGE_MODULE_BUILD_PATH);
+#endif
+        std::string tried;
+        for (const std::string& c : candidates) {
+            if (!std::filesystem::exists(c, ec)) {
+                tried += (tried.empty() ? "" : ", ") + c + " (absent)";
+                continue;
+            }
+            void* handle = dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (!handle) {
+                const char* why = dlerror();
+                tried +=
+                    (tried.empty() ? "" : ", ") + c + " (" + (why ? why : "dlopen failed") + ")";
+                continue;
+            }
+            fn = reinterpret_cast<accelbench_image_write_fn>(
+                dlsym(handle, "accelbench_image_write"));
+            if (fn) return;
+            tried += (tried.empty() ? "" : ", ") + c + " (no accelbench_image_write)";
+        }
+        failure = "the image module " ACCELBENCH_IMAGE_MODULE_NAME
+                  " (OpenImageIO) could not be loaded; tried " +
+                  tried + " (set ACCELBENCH_IMAGE_MODULE to its path)";
+    });
+    if (!fn) throw UsageError(failure);
+    return fn;
 }
 
 void write_image(const std::string& path, const Image& image) {
@@ -26,26 +80,22 @@ void write_image(const std::string& path, const Image& image) {
     if (!hdr && !ldr)
         throw UsageError("cannot write image '" + path +
                          "': unknown extension (use .png, .exr, .jpg, .tif, .ppm, .hdr)");
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) throw UsageError("cannot write image '" + path + "': " + OIIO::geterror());
+    const accelbench_image_write_fn write = image_writer();
     const size_t n = size_t(image.width) * size_t(image.height);
-    bool ok;
+    char error[1024] = "";
+    int rc;
     if (hdr) {
-        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
-        ok = out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+        rc = write(path.c_str(), image.width, image.height, 1, image.pixels.data(), error,
+                   sizeof error);
     } else {
         std::vector<uint8_t> bytes(3 * n);
         for (size_t i = 0; i < n; ++i)
             for (int c = 0; c < 3; ++c)
                 bytes[3 * i + size_t(c)] =
                     uint8_t(std::lround(255.0f * srgb_encode(image.pixels[i][c])));
-        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-        spec.attribute("oiio:ColorSpace", "sRGB");
-        ok = out->open(path, spec) && out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
+        rc = write(path.c_str(), image.width, image.height, 0, bytes.data(), error, sizeof error);
     }
-    const std::string err = ok ? std::string() : out->geterror();
-    out->close();
-    if (!ok) throw UsageError("cannot write image '" + path + "': " + err);
+    if (rc != 0) throw UsageError("cannot write image '" + path + "': " + error);
 }
 
 void write_npy(const std::string& path, const std::vector<float>& values, int width, int height) {

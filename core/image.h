@@ -1,5 +1,5 @@
 #pragma once
-/// RGB float images and their output through OpenImageIO.
+/// RGB float images and their output through OpenImageIO (loaded on the first image written).
 #include "core/math.h"
 
 #include <string>

@@ -80,6 +80,13 @@ if(NOT ACCELBENCH_SANITIZE)
   endif()
 endif()
 
+# Start-up (issue 19): a command that writes no image does not load OpenImageIO (the image module
+# is opened on the first image written), while render still writes PNG and EXR (test_cli).
+add_test(NAME startup_no_oiio COMMAND sh -c
+  "out=$(LD_DEBUG=files \"$0\" --help 2>&1 >/dev/null) || exit 1; if printf '%s' \"$out\" | grep -q OpenImageIO; then echo 'accelbench --help loaded OpenImageIO'; exit 1; fi; printf '%s' \"$out\" | grep -q 'file=libembree3' || { echo 'LD_DEBUG shows no libraries: the check would pass vacuously'; exit 1; }"
+  $<TARGET_FILE:accelbench>)
+set_tests_properties(startup_no_oiio PROPERTIES LABELS unit TIMEOUT 60)
+
 # The report generator (Python) and its test.
 add_subdirectory(report)
 
