@@ -92,3 +92,17 @@ add_subdirectory(report)
 
 # Sharded bench + merge, and the matrix on a real local Slurm cluster (issue 12).
 add_subdirectory(slurm)
+
+# Longest first: on a clean clone CTest has no timing history and starts tests in the order they
+# were added, so the fptrap surveys (added last, the longest) would run alone at the end of a
+# -j2 run. COST is seconds measured in Release on the 2-core CI machine; only the order matters.
+foreach(entry IN ITEMS test_hard_cases_fptrap:300 test_property_fptrap:100 test_hard_cases:86
+                       test_cli:74 test_plugin:57
+                       test_bvh_wide_collapse:41 test_bvh:31 test_crosscheck:27 test_bvh_wide:24)
+  string(REPLACE ":" ";" pair ${entry})
+  list(GET pair 0 name)
+  list(GET pair 1 cost)
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES COST ${cost})
+  endif()
+endforeach()
