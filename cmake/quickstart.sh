@@ -13,13 +13,17 @@ bash cmake/install-deps.sh
 
 jobs=${JOBS:-$(nproc)}
 sanitize=${ACCELBENCH_SANITIZE:-0}
+launcher=()
+if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 if [[ "$sanitize" == 1 ]]; then
   build=${BUILD_DIR:-build-asan}
+  # -O1 -g1 (line tables only), as the sanitizers' documentation suggests: half the compile time
+  # of -O2 -g (the CGAL target: 30 s instead of 58 s of CPU) with file:line in every report.
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DACCELBENCH_SANITIZE=ON \
-        -DACCELBENCH_BUILD_BENCH=OFF
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DACCELBENCH_BUILD_BENCH=OFF "${launcher[@]}"
 else
   build=${BUILD_DIR:-build}
-  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}"
 fi
 cmake --build "$build" -j "$jobs"
 
