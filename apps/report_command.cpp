@@ -34,6 +34,9 @@ struct ReportArgs {
     std::string accels = "all";
     bool quick = false;
     bool scaling = true;
+    bool effects = true;
+    bool accuracy = true;
+    size_t repetitions = 5; ///< timed rounds of each scene's bench (intervals need >= 2)
     bool fresh = false;
     int image_size = 0;
 };
@@ -170,6 +173,16 @@ Runner add_report_command(CLI::App& app) {
     cmd->add_flag("--quick", a->quick, "Small scenes, fewer rays, short timings (~2 minutes)");
     cmd->add_flag(
         "--no-scaling", [a](size_t) { a->scaling = false; }, "Skip the scaling study");
+    cmd->add_flag(
+        "--no-effects", [a](size_t) { a->effects = false; },
+        "Skip the effect and motion-blur costs");
+    cmd->add_flag(
+        "--no-accuracy", [a](size_t) { a->accuracy = false; }, "Skip the accuracy sweep");
+    cmd->add_option("--repetitions", a->repetitions,
+                    "Timed rounds per scene (interleaved, after a warm-up round); every ratio "
+                    "gets the interval of its median (1: plain ratios, no interval)")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     cmd->add_flag("--fresh", a->fresh,
                   "Delete DIR's results, images and heatmaps first (default: resume from them, "
                   "if they come from a run with the same --quick and --accels)");
@@ -218,7 +231,12 @@ Runner add_report_command(CLI::App& app) {
         base.accels = a->accels;
         base.rays_per_class = a->quick ? 4096 : 16384;
         base.check_rays = a->quick ? 256 : 512;
-        base.min_time = a->quick ? 0.02 : 0.1;
+        // The minimum time per benchmark run is shared by the rounds (warm-up included), so
+        // that a report with repetitions costs about what one round of the old minimum did.
+        const double single_min_time = a->quick ? 0.02 : 0.1;
+        base.repetitions = a->repetitions;
+        base.min_time =
+            a->repetitions > 1 ? single_min_time / double(a->repetitions + 1) : single_min_time;
         base.progress = false;
         // Heatmaps come from the builds the benchmark stage already made (one per pair).
         base.heatmap_dir = (dir / "heatmaps").string();
@@ -233,7 +251,7 @@ Runner add_report_command(CLI::App& app) {
         // and checks.
         const double pairs = double(Registry::instance().expand(a->accels).size());
         auto bench_weight = [&](double n, double benchmarks) {
-            return pairs * (benchmarks * 2.5 * base.min_time + 0.3 + n * 1e-5);
+            return pairs * (benchmarks * 2.5 * single_min_time + 0.3 + n * 1e-5);
         };
         std::vector<double> weights;
         double total_prims = 0;
@@ -246,8 +264,8 @@ Runner add_report_command(CLI::App& app) {
         if (a->scaling)
             for (size_t n : soups) weights.push_back(bench_weight(double(n), 4.0));
         weights.push_back(pairs * (a->quick ? 2.0 : 5.0) + total_prims * pairs * 1e-5);
-        weights.push_back(a->quick ? 10.0 : 50.0);  // accuracy sweep
-        weights.push_back(a->quick ? 30.0 : 140.0); // effect costs
+        if (a->accuracy) weights.push_back(a->quick ? 10.0 : 50.0); // accuracy sweep
+        if (a->effects) weights.push_back(a->quick ? 30.0 : 140.0); // effect costs
         Eta eta(weights);
 
         for (const std::string& scene_arg : scenes) {
@@ -311,6 +329,9 @@ Runner add_report_command(CLI::App& app) {
                 if (!have) {
                     BenchConfig cfg = base;
                     cfg.scenes = {spec};
+                    // Time against N, no ratios: one round of the single-round minimum time.
+                    cfg.repetitions = 1;
+                    cfg.min_time = single_min_time;
                     cfg.ray_classes = {"primary", "random"};
                     cfg.heatmap_dir.clear();
                     // Every accelerator stays in; O(N)-per-ray ones (linear, bounding volumes)
@@ -345,35 +366,49 @@ Runner add_report_command(CLI::App& app) {
             run_crosscheck(args, log);
         }
         eta.step("cross-check", !have_cc);
-        const fs::path accuracy = dir / "results" / "accuracy.json";
-        const bool have_accuracy = fs::exists(accuracy);
-        if (!have_accuracy) { // the accuracy knobs' error and time (docs/accuracy.md)
-            AccuracyArgs acc = report_accuracy_args(a->quick);
-            if (!a->scenes.empty()) acc.scenes = scenes;
-            if (a->accels != "all") acc.accels = a->accels;
-            acc.json_out = accuracy.string();
-            std::ofstream log((dir / "results" / "accuracy.txt").string());
-            run_accuracy(acc, log);
+        json skipped = json::object(); // stages left out by the caller, for the report
+        if (!a->scaling) skipped["scaling study"] = "--no-scaling";
+        if (a->accuracy) {
+            const fs::path accuracy = dir / "results" / "accuracy.json";
+            const bool have_accuracy = fs::exists(accuracy);
+            if (!have_accuracy) { // the accuracy knobs' error and time (docs/accuracy.md)
+                AccuracyArgs acc = report_accuracy_args(a->quick);
+                if (!a->scenes.empty()) acc.scenes = scenes;
+                if (a->accels != "all") acc.accels = a->accels;
+                acc.json_out = accuracy.string();
+                std::ofstream log((dir / "results" / "accuracy.txt").string());
+                run_accuracy(acc, log);
+            }
+            eta.step("accuracy sweep", !have_accuracy);
+        } else {
+            skipped["accuracy sweep"] = "--no-accuracy";
         }
-        eta.step("accuracy sweep", !have_accuracy);
-        const fs::path effects = dir / "results" / "effects.json";
-        const bool have_effects = fs::exists(effects);
-        if (!have_effects) { // effect and motion-blur costs (issue #7)
-            EffectCostArgs ec;
-            ec.quick = a->quick;
-            ec.accels = a->accels;
-            ec.json_out = effects.string();
-            std::ofstream log((dir / "results" / "effects.txt").string());
-            run_effect_costs(ec, log);
+        if (a->effects) {
+            const fs::path effects = dir / "results" / "effects.json";
+            const bool have_effects = fs::exists(effects);
+            if (!have_effects) { // effect and motion-blur costs (issue #7)
+                EffectCostArgs ec;
+                ec.quick = a->quick;
+                ec.accels = a->accels;
+                // Named scenes: only those that call for an effect (or move) are measured.
+                if (!a->scenes.empty()) ec.scenes = scenes;
+                ec.json_out = effects.string();
+                std::ofstream log((dir / "results" / "effects.txt").string());
+                run_effect_costs(ec, log);
+            }
+            eta.step("effect and motion-blur costs", !have_effects);
+        } else {
+            skipped["effect and motion-blur costs"] = "--no-effects";
         }
-        eta.step("effect and motion-blur costs", !have_effects);
         // Stage times of this run (resumed stages took ~0 s), for the report's provenance; the
         // load average says how shared the machine was (wall time / CPU time too).
         double load[3] = {0, 0, 0};
         getloadavg(load, 3);
         write_json((dir / "results" / "timings.json").string(),
                    json{{"quick", a->quick},
+                        {"repetitions", a->repetitions},
                         {"stages", eta.log()},
+                        {"skipped", skipped},
                         {"load_average_at_end", {load[0], load[1], load[2]}}});
         const char* script_env = std::getenv("ACCELBENCH_REPORT_SCRIPT");
         const std::string script = script_env ? script_env : source_file("reports/make_report.py");

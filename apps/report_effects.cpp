@@ -5,6 +5,7 @@
 #include "apps/report_effects.h"
 
 #include "apps/app.h"
+#include "bench/matrix.h"
 #include "core/errors.h"
 #include "core/loaders/load.h"
 #include "integrators/effects.h"
@@ -95,8 +96,9 @@ std::pair<RenderResult, RenderResult> render_pair(const Scene& scene, const Acce
     return {std::move(*best[0]), std::move(*best[1])};
 }
 
-json effect_costs(const EffectCostArgs& args, std::ostream& log) {
-    const std::vector<EffectScene> scenes = {
+/// The issue-7 effect scenes, files of the source tree (the default scene set's effect study).
+std::vector<EffectScene> default_effect_scenes() {
+    return {
         {"business-card-dof", "scenes/business-card-dof.json", "", nullptr},
         {"cornell-box-area", "scenes/cornell-box-area.json", "", nullptr},
         {"motion-blur", "scenes/motion-blur.json", "", nullptr},
@@ -106,11 +108,15 @@ json effect_costs(const EffectCostArgs& args, std::ostream& log) {
          "material 'chrome' made transmissive (0.9, ior 1.5), roughness 0.05, 4 samples",
          make_frosted},
     };
+}
+
+json effect_costs(const EffectCostArgs& args, const std::vector<EffectScene>& scenes,
+                  std::ostream& log) {
     const int size = args.quick ? 64 : 160;
     const int repeat = args.quick ? 2 : 3;
     json rows = json::array();
     for (const EffectScene& es : scenes) {
-        Scene scene = load_scene(source_file(es.file));
+        Scene scene = load_scene(args.scenes.empty() ? source_file(es.file) : es.file);
         if (es.edit) es.edit(scene);
         const AcceleratorInstance inst = build_accelerator("bvh", scene.prims);
         RenderOptions opt;
@@ -358,9 +364,38 @@ json motion_costs(const EffectCostArgs& args, std::ostream& log) {
 } // namespace
 
 json run_effect_costs(const EffectCostArgs& args, std::ostream& log) {
-    json out = {{"quick", args.quick},
-                {"effects", effect_costs(args, log)},
-                {"motion", motion_costs(args, log)}};
+    json out = {{"quick", args.quick}};
+    if (args.scenes.empty()) {
+        out["effects"] = effect_costs(args, default_effect_scenes(), log);
+        out["motion"] = motion_costs(args, log);
+    } else {
+        // Only the report's own scenes: effects where they call for one, motion blur if one
+        // of them moves.
+        std::vector<EffectScene> with_effects;
+        bool moving = false;
+        json scope = json::array();
+        for (const std::string& file : args.scenes) {
+            const Scene scene = load_scene(file);
+            const std::vector<std::string> fx =
+                analyse_effects(scene, std::max(1, scene.settings.spp)).names();
+            const bool moves = scene.prims.count(PrimKind::MovingTriangle) +
+                                   scene.prims.count(PrimKind::MovingSphere) >
+                               0;
+            const std::string name = bench_scene_name(file);
+            scope.push_back({{"scene", name}, {"effects", fx}, {"moving", moves}});
+            if (!fx.empty()) with_effects.push_back({name, file, "", nullptr});
+            moving = moving || moves;
+        }
+        out["scenes"] = scope;
+        if (with_effects.empty())
+            out["skipped_effects"] = "none of the report's scenes calls for a distributed effect";
+        else
+            out["effects"] = effect_costs(args, with_effects, log);
+        if (moving)
+            out["motion"] = motion_costs(args, log);
+        else
+            out["skipped_motion"] = "none of the report's scenes has moving primitives";
+    }
     if (!args.json_out.empty()) {
         // Atomic: the report stage counts as done once the file exists.
         const std::string tmp = args.json_out + ".partial";

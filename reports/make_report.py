@@ -22,7 +22,9 @@ import sys
 sys.dont_write_bytecode = True  # keep the source tree free of __pycache__
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from report_data import NOT_MEASURED, ResultDir, fit_power_law, fmt, scene_family  # noqa: E402
+from report_data import (NOT_MEASURED, WIDE, WIDE_MARK, ResultDir, fit_power_law, fmt,  # noqa: E402
+                         fmt_ratio, geomean, median_interval, scene_family,
+                         stage_skipped)
 from report_doc import Document  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -30,8 +32,21 @@ import numpy as np  # noqa: E402
 import report_plots as plots  # noqa: E402
 import report_accuracy  # noqa: E402
 import report_effects  # noqa: E402
+import report_summary  # noqa: E402
 
 NOT_RECORDED = "not recorded"
+# What Debian's debug build of Google Benchmark costs (issue 18, item 8).
+GB_NOTE = (
+    "Google Benchmark: Debian's libbenchmark is a debug build of the library (its JSON says "
+    "library_build_type debug). That slows the library's own loop, not our code, which is "
+    "compiled by this project with the flags above. Measured with Debian's libbenchmark 1.7.1 "
+    "on this 2-core EPYC: an empty benchmark loop costs 0.3-0.9 ns CPU per iteration, a "
+    "PauseTiming + ResumeTiming pair 1.1-1.7 us CPU, a manual-time iteration 3.8-4.5 ns. Our "
+    "timed trace batches take tens to hundreds of microseconds each, so the loop overhead is "
+    "below 0.01 % of a trace measurement; a build pays one pause/resume per iteration, below "
+    "0.1 % for builds of 2 ms or more. The debug build does not change what is measured "
+    "beyond that.")
+SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 KINDS = (("trace", "closest hit"), ("occluded", "occlusion"))
 # Preferred pairs for the difference heatmap, first match wins.
 DIFF_PAIRS = (("bvh", "kdtree"), ("bvh", "grid"), ("bvh", "octree"), ("kdtree", "bsp"),
@@ -46,6 +61,17 @@ def status_cell(state, message):
     if state == "skipped":
         return "skipped: " + message
     return NOT_MEASURED
+
+
+def ref_label(ref):
+    """Column label of a ratio reference: 'Embree' (native ISA), 'Embree isa=avx2'."""
+    return "Embree" + ref[len("embree"):].replace(":", " ")
+
+
+def details_isa(details):
+    """The isa= token of an accelerator's info details (as bench/matrix.cpp reads it)."""
+    m = re.search(r"isa=([^ ;,)]+)", details or "")
+    return m.group(1) if m else None
 
 
 def blocked_cell(state):
@@ -74,11 +100,19 @@ class Report:
 
     def build(self):
         d = self.doc
-        d.para("Generated from result directory %s by reports/make_report.py. Tables show the "
+        src = self.data_relative()
+        d.para("Generated from %s by reports/make_report.py. Tables show the "
                "JSON values as written by accelbench (4 significant digits, integers exact); "
                "'not measured' marks data absent from the results, FAILED a pair whose hits "
-               "failed the pre-check (it has no timing)." % self.data.root)
-        self.provenance()
+               "failed the pre-check (it has no timing)." %
+               ("the result files in this folder" if src == "." else
+                "a result directory named '%s' outside this folder"
+                % os.path.basename(self.data.root) if src is None else
+                "the result directory %s (relative to this folder)" % src))
+        if self.data.skipped:
+            d.para("Stages left out of this run (their sections are omitted): " + "; ".join(
+                "%s (%s)" % (k, v) for k, v in sorted(self.data.skipped.items())) + ".")
+        self.summary = report_summary.section(d, self.data, self.plot_path, self.out)
         for f in self.data.bench:
             for s in f.scenes:
                 self.scene_section(f, s.get("name", ""))
@@ -94,9 +128,76 @@ class Report:
         report_effects.section(self.doc, self.data, self.plot_path)
         self.extra_sections()
         self.run_times()
+        self.provenance()
         if self.data.problems:
             d.heading(1, "Input problems")
             d.items(["could not read " + p for p in self.data.problems])
+
+    # Ratios: references, legend, ISA -----------------------------------------------------------
+
+    def references(self, f, scene):
+        """Ratio references of a scene: native Embree, then Embree at a forced ISA (the
+        same-ISA pair bench adds on a CPU whose native ISA is wider than bvh-wide's)."""
+        return ["embree"] + [a for a in f.scene_accels(scene)
+                             if a.startswith("embree:isa=") and f.status(scene, a)[0] == "ok"]
+
+    @staticmethod
+    def ratio_legend(f):
+        if f.ratios:
+            reps = sorted({e.get("repetitions") for e in f.ratios if e.get("repetitions")})
+            levels = sorted({e.get("ci_level") for e in f.ratios if e.get("ci_level")})
+            return ("'vs Embree' is the median of the paired per-round ratios (this "
+                    "accelerator's Mrays/s over Embree's, timed next to each other in each of "
+                    "%s interleaved rounds), with its distribution-free interval of the median "
+                    "in brackets (order statistics, coverage %s; with 5 rounds it is their "
+                    "range). A ratio marked '%s' has an interval wider than %d %% of the ratio: "
+                    "a difference that size is not resolved."
+                    % ("/".join(str(r) for r in reps) or NOT_RECORDED,
+                       "/".join(fmt(x) for x in levels) or NOT_RECORDED, WIDE_MARK,
+                       round(WIDE * 100)))
+        return ("'vs Embree' is this accelerator's Mrays/s divided by Embree's on the same rays "
+                "in the same file. No interval was measured (one timed round: `bench "
+                "--repetitions 5` gives every ratio an interval).")
+
+    @staticmethod
+    def embree_isas(f, scene):
+        """{reference label: ISA it ran at} from the ratio entries or the pairs' details."""
+        out = {}
+        for e in f.ratios or []:
+            if e.get("scene") == scene and e.get("reference_isa"):
+                out.setdefault(e.get("reference"), e.get("reference_isa"))
+        for (sc, a), p in f.pairs.items():
+            if sc == scene and (a == "embree" or a.startswith("embree:")):
+                isa = details_isa((p.get("info") or {}).get("details"))
+                if isa:
+                    out.setdefault(a, isa)
+        return out
+
+    def isa_note(self, f, scene):
+        """Which ratio uses which reference, and whether native and same-ISA coincide here."""
+        isas = self.embree_isas(f, scene)
+        native = isas.get("embree")
+        same = f.config.get("same_isa")
+        forced = [r for r in self.references(f, scene) if r != "embree"]
+        if forced:
+            return ("'vs Embree' uses native Embree (ISA %s on this CPU); %s: Embree forced to "
+                    "that ISA, the widest bvh-wide uses, so its ratio compares like SIMD with "
+                    "like." % (native or NOT_RECORDED, "; ".join(
+                        "'vs %s' uses %s (ISA %s)" % (ref_label(r), r, isas.get(r, NOT_RECORDED))
+                        for r in forced)))
+        if same in (None, ""):
+            return ("'vs Embree' uses native Embree (ISA %s); this file does not record a "
+                    "same-ISA reference." % (native or NOT_RECORDED))
+        if same == "off":
+            return ("'vs Embree' uses native Embree (ISA %s); the same-ISA reference was "
+                    "turned off (--same-isa off)." % (native or NOT_RECORDED))
+        if native == same:
+            return ("'vs Embree' uses native Embree, which runs at ISA %s on this CPU: the same "
+                    "ISA as bvh-wide's SIMD code (--same-isa %s), so the native ratio is the "
+                    "same-ISA ratio and no second Embree was timed." % (native, same))
+        return ("'vs Embree' uses native Embree (ISA %s); no Embree at isa=%s was timed (this "
+                "CPU or Embree build lacks it), so there is no same-ISA ratio."
+                % (native or NOT_RECORDED, same))
 
     # bvh-wide against Embree and the binary bvh ------------------------------------------------
 
@@ -111,17 +212,12 @@ class Report:
                     continue
                 for c in f.ray_classes(scene):
                     for kind, label in KINDS:
-                        w = f.value(kind, scene, "bvh-wide", c, "Mrays_per_s")
-                        b = f.value(kind, scene, "bvh", c, "Mrays_per_s")
-                        e = f.value(kind, scene, "embree", c, "Mrays_per_s")
-                        same = (f.same_host(kind, scene, "bvh-wide", "embree", c)
-                                and f.same_host(kind, scene, "bvh-wide", "bvh", c))
                         steps = "traversal_steps_per_ray"
                         tests = "intersection_tests_per_ray"
                         rows.append([
                             scene, c, label,
-                            fmt(w / e) if same and w and e else NOT_MEASURED,
-                            fmt(w / b) if same and w and b else NOT_MEASURED,
+                            f.ratio_cell(kind, scene, "bvh-wide", c, "embree")[0],
+                            self.between(f, kind, scene, "bvh-wide", "bvh", c),
                             fmt(f.value(kind, scene, "bvh", c, steps)),
                             fmt(f.value(kind, scene, "bvh-wide", c, steps)),
                             fmt(f.value(kind, scene, "bvh", c, tests)),
@@ -140,6 +236,9 @@ class Report:
                "prefetched when their parent is tested. Ratios are Mrays/s in the same bench run; "
                "steps and tests are per ray. What each step bought, measured variant by variant, "
                "is in accel/bvh_wide/README.md.")
+        d.para(self.ratio_legend(self.data.bench[0]) + " 'bvh-wide vs bvh' is the same "
+               "statistic of the per-round ratios bvh-wide / bvh (Embree cancels in each "
+               "round).")
         d.table("bvh-wide", ["Scene", "Rays", "Query", "bvh-wide vs Embree", "bvh-wide vs bvh",
                              "bvh steps", "bvh-wide steps", "bvh tests", "bvh-wide tests"], rows)
         build = []
@@ -150,15 +249,32 @@ class Report:
                     continue
                 wm = f.value("build", scene, "bvh-wide", None, "build_ms")
                 em = f.value("build", scene, "embree", None, "build_ms")
-                build.append([scene, fmt(wm), fmt(em), fmt(wm / em) if wm and em else NOT_MEASURED,
+                build.append([scene, fmt(wm), fmt(em),
+                              f.ratio_cell("build", scene, "bvh-wide", None, "embree")[0],
                               fmt(f.value("build", scene, "bvh-wide", None, "bytes_per_prim")),
                               fmt(f.value("build", scene, "embree", None, "bytes_per_prim"))])
         if build:
             d.para("Build time (one thread each) and memory per primitive against Embree's "
-                   "medium-quality build.")
+                   "medium-quality build; the ratio is bvh-wide's build ms over Embree's (the "
+                   "median of the per-round ratios with its interval when the file has "
+                   "repetitions).")
             d.table("bvh-wide build", ["Scene", "bvh-wide build ms", "Embree build ms",
                                        "ratio", "bvh-wide bytes/prim", "Embree bytes/prim"],
                     build)
+
+    @staticmethod
+    def between(f, kind, scene, a, b, rays):
+        """Ratio a / b of two own accelerators: from the rounds' paired ratios to Embree
+        (a_k / e_k over b_k / e_k = a_k / b_k) with the same interval method, else plain."""
+        if not f.same_host(kind, scene, a, b, rays):
+            return "other host"
+        ra = f.per_round(kind, scene, a, rays)
+        rb = f.per_round(kind, scene, b, rays)
+        if ra and rb and len(ra) == len(rb) and all(x > 0 for x in rb):
+            return fmt_ratio(*median_interval([x / y for x, y in zip(ra, rb)]))
+        x = f.value(kind, scene, a, rays, "Mrays_per_s")
+        y = f.value(kind, scene, b, rays, "Mrays_per_s")
+        return fmt(x / y) if x is not None and y else NOT_MEASURED
 
     # Run time of the stages ------------------------------------------------------------------
 
@@ -192,6 +308,8 @@ class Report:
     def provenance(self):
         d = self.doc
         d.heading(1, "Provenance")
+        d.details("Show the provenance: one row per item (values that differ between files "
+                  "in one cell, with their files), the Google Benchmark note and the scenes")
         # (file, provenance, Google context, config, Embree details, is a bench file)
         sources = []
         for f in self.data.bench + self.data.scaling:
@@ -207,6 +325,7 @@ class Report:
                             [], False))
         if not sources:
             d.para(NOT_RECORDED + ": no benchmark or cross-check results found.")
+            d.end_details()
             return
         # (label, provenance key, Google Benchmark context key, only in bench files)
         items = [
@@ -229,12 +348,17 @@ class Report:
         rows = []
 
         def add(label, values):
+            """One row per item: the value, or each distinct value with the files it came
+            from, in one cell."""
             groups = {}
             for src, v in values:
                 groups.setdefault(v, []).append(src)
-            for v, srcs in groups.items():
-                rows.append([label, v, "all files" if len(groups) == 1 and len(values) > 1
-                             else ", ".join(srcs)])
+            if len(groups) == 1:
+                rows.append([label, next(iter(groups)), "all files" if len(values) > 1
+                             else values[0][0]])
+            elif groups:
+                rows.append([label, "; ".join("%s (%s)" % (v, ", ".join(srcs))
+                                              for v, srcs in groups.items()), "differ by file"])
 
         for label, pkey, ckey, bench_only in items:
             vals = []
@@ -262,6 +386,7 @@ class Report:
                 vals.append((src, NOT_RECORDED if v is None else fmt(v)))
             add(label, vals)
         d.table("provenance", ["Item", "Value", "Source"], rows)
+        d.para(GB_NOTE)
 
         srows = []
         for f in self.data.bench + self.data.scaling:
@@ -277,6 +402,7 @@ class Report:
             d.heading(2, "Scenes")
             d.table("scenes", ["File", "Scene", "Source", "Hash", "Primitives", "Triangles",
                                "Spheres", "Cones", "Rays per class"], srows)
+        d.end_details()
 
     # Per scene -------------------------------------------------------------------------------
 
@@ -302,13 +428,13 @@ class Report:
         embree_ok = "embree" in accels and f.status(scene, "embree")[0] == "ok"
         states = {a: f.status(scene, a) for a in accels}
 
-        # Throughput, and the ratio to Embree measured in the same file.
+        # Throughput, and the ratio to Embree (each Embree reference) in the same file.
+        refs = self.references(f, scene) if embree_ok else []
         cols = ["Accelerator"]
         for c in classes:
             for _, label in KINDS:
                 cols.append("%s %s Mrays/s" % (c, label))
-                if embree_ok:
-                    cols.append("%s %s vs Embree" % (c, label))
+                cols += ["%s %s vs %s" % (c, label, ref_label(r)) for r in refs]
         cols.append("Status")
         rows = []
         for a in accels:
@@ -317,22 +443,15 @@ class Report:
             for c in classes:
                 for kind, _ in KINDS:
                     if state != "ok":
-                        row += [blocked_cell(state)] * (2 if embree_ok else 1)
+                        row += [blocked_cell(state)] * (1 + len(refs))
                         continue
-                    v = f.value(kind, scene, a, c, "Mrays_per_s")
-                    row.append(fmt(v))
-                    if embree_ok:
-                        e = f.value(kind, scene, "embree", c, "Mrays_per_s")
-                        if not f.same_host(kind, scene, a, "embree", c):
-                            row.append("other host")  # never a ratio across machines
-                        else:
-                            row.append(fmt(v / e) if v is not None and e else NOT_MEASURED)
+                    row.append(fmt(f.value(kind, scene, a, c, "Mrays_per_s")))
+                    row += [f.ratio_cell(kind, scene, a, c, r)[0] for r in refs]
             row.append(status_cell(state, msg))
             rows.append(row)
         d.heading(2, "Throughput")
         d.para("Rays per second in millions, one thread unless the provenance says otherwise. "
-               + ("'vs Embree' is this accelerator's Mrays/s divided by Embree's on the same "
-                  "rays in the same file." if embree_ok else
+               + (self.ratio_legend(f) + " " + self.isa_note(f, scene) if embree_ok else
                   "Embree was not measured successfully here, so no ratios are given."))
         d.table("throughput " + key, cols, rows)
         groups = ["%s %s" % (c, label) for c in classes for _, label in KINDS]
@@ -343,9 +462,9 @@ class Report:
                 for kind, _ in KINDS:
                     v = f.value(kind, scene, a, c, "Mrays_per_s")
                     if embree_ok:
-                        e = f.value(kind, scene, "embree", c, "Mrays_per_s")
-                        same = f.same_host(kind, scene, a, "embree", c)
-                        v = v / e if v is not None and e and same else None
+                        r = f.ratio_cell(kind, scene, a, c, "embree")[1] if v is not None \
+                            else None
+                        v = r[0] if r else None
                     vals.append(v)
             series[a] = vals
         if groups:
@@ -473,6 +592,8 @@ class Report:
 
     def scaling(self):
         d = self.doc
+        if not self.data.scaling and stage_skipped(self.data, "scaling study"):
+            return
         d.heading(1, "Scaling study")
         if not self.data.scaling:
             d.para(NOT_MEASURED + ": no results/scaling/bench-*.json in the result directory.")
@@ -728,13 +849,33 @@ class Report:
                         logx=bool(plot.get("logx")), logy=bool(plot.get("logy")))
             d.image(rel, "%s: %s against %s" % (sec.get("title") or stem, y, x))
 
+    def data_relative(self):
+        """The result directory relative to the output folder, or None when the two share
+        no folder below the file system's root (the path would name this machine's folders)."""
+        common = os.path.commonpath([self.data.root, self.out])
+        if common == os.path.abspath(os.sep):
+            return None
+        return os.path.relpath(self.data.root, self.out)
+
+    def relative(self, text):
+        """`text` with the machine's absolute paths made relative: the result directory and
+        the output folder relative to the output folder, files of the source tree by their
+        path in it (scenes/bunny.json), as the command line takes them."""
+        subs = {self.data.root: self.data_relative() or os.path.basename(self.data.root),
+                self.out: ".", SOURCE_ROOT: "."}
+        for absolute in sorted(subs, key=len, reverse=True):
+            rel = subs[absolute]
+            text = text.replace(absolute + os.sep, "" if rel == "." else rel + os.sep)
+            text = text.replace(absolute, rel)
+        return text
+
     def write(self):
         md = os.path.join(self.out, "report.md")
         with open(md, "w", encoding="utf-8") as f:
-            f.write(self.doc.markdown())
+            f.write(self.relative(self.doc.markdown()))
         page = os.path.join(self.out, "index.html")
         with open(page, "w", encoding="utf-8") as f:
-            f.write(self.doc.html())
+            f.write(self.relative(self.doc.html()))
         return page, md
 
 

@@ -11,7 +11,7 @@ import json
 import math
 import os
 
-from report_data import NOT_MEASURED, fmt
+from report_data import NOT_MEASURED, fmt, stage_skipped
 
 import report_plots as plots  # noqa: F401  (selects the Agg backend before pyplot)
 import matplotlib.pyplot as plt  # noqa: E402
@@ -141,4 +141,6 @@ def section(doc, data, plot_path):
                 acc = json.load(f)
         except (OSError, ValueError) as e:
             data.problems.append("%s (%s)" % (p, e))
+    if acc is None and stage_skipped(data, 'accuracy sweep'):
+        return
     add_section(doc, acc, plot_path)

@@ -59,6 +59,69 @@ def fit_power_law(points):
     return k, my - k * mx
 
 
+# Ratios with intervals -----------------------------------------------------------------------
+
+WIDE = 0.10  # an interval wider than this fraction of its ratio is flagged
+WIDE_MARK = "wide"
+
+
+def _binomial_half_cdf(n, j):
+    term = 0.5 ** n
+    total = term
+    for i in range(1, j + 1):
+        term *= (n - i + 1) / i
+        total += term
+    return total
+
+
+def median_interval(values, nominal=0.95):
+    """(median, low, high) of `values`: the distribution-free order-statistic interval of the
+    median that bench/statistics.cpp computes for accelbench.ratios ([x_(k), x_(n+1-k)] with
+    the largest k whose coverage is still >= nominal; k = 1, the range, for n <= 5). For one
+    value, (v, None, None): no interval."""
+    v = sorted(values)
+    n = len(v)
+    if n == 0:
+        return None, None, None
+    med = v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+    if n < 2:
+        return med, None, None
+    k = 1
+    while k + 1 <= n // 2 and 1.0 - 2.0 * _binomial_half_cdf(n, k) >= nominal:
+        k += 1
+    return med, v[k - 1], v[n - k]
+
+
+def is_wide(median, low, high):
+    """Whether an interval is wider than WIDE of its ratio."""
+    return (low is not None and high is not None and median
+            and (high - low) > WIDE * abs(median))
+
+
+def fmt_ratio(median, low=None, high=None):
+    """'0.87 [0.84, 0.9]', with ' wide' appended when the interval is wider than 10 % of the
+    ratio; the plain ratio when there is no interval."""
+    if median is None:
+        return NOT_MEASURED
+    if low is None or high is None:
+        return fmt(median)
+    text = "%s [%s, %s]" % (fmt(median), fmt(low), fmt(high))
+    return text + " " + WIDE_MARK if is_wide(median, low, high) else text
+
+
+def geomean(values):
+    vals = [v for v in values if v is not None and v > 0]
+    if not vals:
+        return None
+    return math.exp(sum(math.log(v) for v in vals) / len(vals))
+
+
+def stage_skipped(data, stage):
+    """Whether `accelbench report` was told to leave out a stage (the report's introduction
+    lists those; their sections are omitted)."""
+    return stage in (getattr(data, "skipped", None) or {})
+
+
 def scene_family(name):
     """'soup-1000' -> 'soup', 'spd-tetra-3' -> 'spd-tetra': the scene without its size."""
     return re.sub(r"-\d+$", "", name)
@@ -109,6 +172,11 @@ class BenchFile:
         self.config = self.meta.get("config", {}) or {}
         self.provenance = self.meta.get("provenance", {}) or {}
         self.scenes = list(self.meta.get("scenes", []) or [])
+        # accelbench.ratios / build_ratios (bench --repetitions N > 1); None in older files.
+        self.ratios = self.meta.get("ratios") if isinstance(self.meta.get("ratios"), list) \
+            else None
+        self.build_ratios = self.meta.get("build_ratios") \
+            if isinstance(self.meta.get("build_ratios"), list) else None
         self.pairs = {}
         self.accels = []  # in the order the bench ran them
         for p in self.meta.get("pairs", []) or []:
@@ -199,6 +267,50 @@ class BenchFile:
         """Whether two entries were timed on one host: ratios are only taken within a host."""
         return self.host(kind, scene, a, rays) == self.host(kind, scene, b, rays)
 
+    def ratio(self, kind, scene, accel, rays=None, reference="embree"):
+        """The accelbench.ratios (kind trace / occluded) or build_ratios (kind build) entry of
+        one accelerator against `reference` (the reference pair's label), or None."""
+        entries = self.build_ratios if kind == "build" else self.ratios
+        for e in entries or []:
+            if (e.get("scene") == scene and e.get("accel") == accel
+                    and e.get("reference") == reference
+                    and (kind == "build" or (e.get("query") == kind and e.get("rays") == rays))):
+                return e
+        return None
+
+    def ratio_references(self, scene):
+        """Labels of the pairs ratios are taken against in a scene (embree, and embree at the
+        same ISA as our SIMD code when bench added it), in the order they ran."""
+        refs = []
+        for e in self.ratios or []:
+            if e.get("scene") == scene and e.get("reference") not in refs:
+                refs.append(e.get("reference"))
+        return refs
+
+    def ratio_cell(self, kind, scene, accel, rays=None, reference="embree"):
+        """(text, (median, low, high)) of the ratio accel / reference: the JSON's median and
+        interval when the file has them, else the plain ratio of the two Mrays/s (build_ms for
+        builds) with no interval; NOT_MEASURED / 'other host' otherwise."""
+        if not self.same_host(kind, scene, accel, reference, rays):
+            return "other host", None  # never a ratio across machines
+        if accel == reference:
+            return "1", (1.0, None, None)  # the reference itself, by definition
+        e = self.ratio(kind, scene, accel, rays, reference)
+        if e is not None and isinstance(e.get("median"), (int, float)):
+            ci = e.get("ci95") if isinstance(e.get("ci95"), list) else [None, None]
+            return fmt_ratio(e["median"], ci[0], ci[1]), (e["median"], ci[0], ci[1])
+        key = "build_ms" if kind == "build" else "Mrays_per_s"
+        a = self.value(kind, scene, accel, rays, key)
+        b = self.value(kind, scene, reference, rays, key)
+        if a is None or not b:
+            return NOT_MEASURED, None
+        return fmt(a / b), (a / b, None, None)
+
+    def per_round(self, kind, scene, accel, rays=None, reference="embree"):
+        e = self.ratio(kind, scene, accel, rays, reference)
+        pr = e.get("per_round") if e else None
+        return pr if isinstance(pr, list) and pr else None
+
     def scene_info(self, scene):
         for s in self.scenes:
             if s.get("name") == scene:
@@ -223,6 +335,13 @@ class ResultDir:
                 self.crosscheck = load_json(cc)
             except (OSError, ValueError) as e:
                 self.problems.append("%s: %s" % (cc, e))
+        # Stages `accelbench report` was told to leave out ({stage: flag}, timings.json).
+        self.skipped = {}
+        try:
+            sk = load_json(os.path.join(res, "timings.json")).get("skipped")
+            self.skipped = sk if isinstance(sk, dict) else {}
+        except (OSError, ValueError, AttributeError):
+            pass
         self.sections = []
         for path in sorted(glob.glob(os.path.join(res, "sections", "*.json"))):
             try:

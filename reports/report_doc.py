@@ -22,10 +22,19 @@ class Document:
         if lines:
             self.blocks.append(("list", list(lines)))
 
-    def table(self, key, columns, rows):
-        """`key` names the table in a Markdown comment, so tests and scripts can find it."""
+    def table(self, key, columns, rows, colours=None):
+        """`key` names the table in a Markdown comment, so tests and scripts can find it;
+        `colours[i][j]`, a CSS colour or "", is cell (i, j)'s background in HTML."""
         self.blocks.append(("table", key, [str(c) for c in columns],
-                            [[str(c) for c in r] for r in rows]))
+                            [[str(c) for c in r] for r in rows], colours))
+
+    def details(self, summary):
+        """Start a block collapsed in HTML (<details>, `summary` its visible line) up to the
+        matching end_details(); Markdown shows the content as is (for diffs)."""
+        self.blocks.append(("details", summary))
+
+    def end_details(self):
+        self.blocks.append(("/details",))
 
     def image(self, path, caption):
         """`path` is relative to the output directory."""
@@ -43,7 +52,7 @@ class Document:
             elif b[0] == "list":
                 out += ["- " + _md_inline(x) for x in b[1]] + [""]
             elif b[0] == "table":
-                _, key, cols, rows = b
+                _, key, cols, rows, _ = b
                 out.append("<!-- table: %s -->" % key)
                 out.append("| " + " | ".join(_md_cell(c) for c in cols) + " |")
                 out.append("|" + "|".join("---" for _ in cols) + "|")
@@ -52,6 +61,8 @@ class Document:
                 out.append("")
             elif b[0] == "img":
                 out += ["![%s](%s)" % (_md_inline(b[2]).replace("]", ")"), b[1]), ""]
+            elif b[0] == "details":
+                out += ["_%s:_" % _md_inline(b[1]), ""]
         return "\n".join(out) + "\n"
 
     # HTML ----------------------------------------------------------------------------------
@@ -73,12 +84,19 @@ class Document:
             elif b[0] == "list":
                 out.append("<ul>" + "".join("<li>%s</li>" % e(x) for x in b[1]) + "</ul>")
             elif b[0] == "table":
-                _, key, cols, rows = b
+                _, key, cols, rows, colours = b
                 out.append('<div class="scroll"><table data-key="%s">' % e(key))
                 out.append("<tr>" + "".join("<th>%s</th>" % e(c) for c in cols) + "</tr>")
-                for r in rows:
-                    out.append("<tr>" + "".join(_html_cell(c) for c in r) + "</tr>")
+                for i, r in enumerate(rows):
+                    bg = colours[i] if colours and i < len(colours) else []
+                    out.append("<tr>" + "".join(
+                        _html_cell(c, bg[j] if j < len(bg) else "") for j, c in enumerate(r))
+                        + "</tr>")
                 out.append("</table></div>")
+            elif b[0] == "details":
+                out.append("<details><summary>%s</summary>" % e(b[1]))
+            elif b[0] == "/details":
+                out.append("</details>")
             elif b[0] == "img":
                 out.append('<figure><a href="%s"><img src="%s" alt="%s"></a>'
                            "<figcaption>%s</figcaption></figure>"
@@ -99,12 +117,14 @@ div.scroll { overflow-x: auto; }
 figure { display: inline-block; margin: 0.5em; vertical-align: top; }
 img { max-width: 100%; border: 1px solid #ccc; }
 figcaption { font-size: 0.85em; color: #444; }
+details { margin: 0.5em 0 1em 0; }
+summary { cursor: pointer; color: #225; }
 """
 
 _NUMBER = re.compile(r"^-?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?$|^-?inf$|^nan$")
 
 
-def _html_cell(text):
+def _html_cell(text, background=""):
     if text.startswith("FAILED"):
         cls = "failed"
     elif text.startswith("skipped"):
@@ -114,6 +134,8 @@ def _html_cell(text):
     else:
         cls = "text"
     attr = ' class="%s"' % cls if cls else ""
+    if background:
+        attr += ' style="background: %s"' % html.escape(background)
     return "<td%s>%s</td>" % (attr, html.escape(text))
 
 

@@ -17,7 +17,7 @@ Every table cell is a JSON value passed through fmt(); nothing is recomputed her
 import json
 import os
 
-from report_data import NOT_MEASURED, fmt
+from report_data import NOT_MEASURED, fmt, stage_skipped
 
 import report_plots as plots
 
@@ -58,6 +58,23 @@ def add_section(doc, data, plot_path):
     mot = data.get("motion") if isinstance(data.get("motion"), dict) else {}
 
     doc.heading(2, "Cost of each effect")
+    if data.get("scenes"):
+        doc.para("Measured on the report's own scenes only: " + "; ".join(
+            "%s (effects: %s%s)" % (s.get("scene"), ", ".join(s.get("effects") or []) or "none",
+                                    ", moving" if s.get("moving") else "")
+            for s in data["scenes"] if isinstance(s, dict)) + ".")
+    if not eff and data.get("skipped_effects"):
+        doc.para(NOT_MEASURED + ": " + str(data["skipped_effects"]) + ".")
+    else:
+        effect_part(doc, eff, plot_path)
+    doc.heading(2, "Motion blur per accelerator")
+    if not mot and data.get("skipped_motion"):
+        doc.para(NOT_MEASURED + ": " + str(data["skipped_motion"]) + ".")
+    else:
+        motion_part(doc, mot, plot_path)
+
+
+def effect_part(doc, eff, plot_path):
     doc.para("Each scene rendered by %s with %s thread(s) at %sx%s (fastest of %s renders each, on "
              "and off interleaved) with "
              "every effect it calls for ('on') and with one effect forced off ('off', the "
@@ -85,7 +102,8 @@ def add_section(doc, data, plot_path):
     else:
         doc.para(NOT_MEASURED + ": no effect rows.")
 
-    doc.heading(2, "Motion blur per accelerator")
+
+def motion_part(doc, mot, plot_path):
     sc = mot.get("scene") if isinstance(mot.get("scene"), dict) else {}
     doc.para("Scene: %s; %s primitives. Each accelerator is built over the static scene and "
              "over the moving variants (same primitives, bounds over the whole shutter) and "
@@ -140,4 +158,6 @@ def section(doc, data, plot_path):
                 eff = json.load(f)
         except (OSError, ValueError) as e:
             data.problems.append("%s (%s)" % (p, e))
+    if eff is None and stage_skipped(data, 'effect and motion-blur costs'):
+        return
     add_section(doc, eff, plot_path)

@@ -165,3 +165,23 @@ def lines(path, title, series, xlabel, ylabel, logx=False, logy=False):
     if len(series) > 1 or any(n != "" for n in series):
         ax.legend(fontsize=7)
     _save(fig, path)
+
+
+def trade_off(path, points):
+    """points[accel] -> [(build ns per primitive, Mrays/s)]: one marker per accelerator and
+    scene on log axes, the accelerator in the legend (the BVH-builder papers' trade-off)."""
+    fig, ax = plt.subplots(layout="constrained", figsize=(7.5, 4.6))
+    markers = "osD^vP*Xh<>"
+    for k, (name, pts) in enumerate(sorted(points.items())):
+        ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=36, label=name,
+                   marker=markers[k % len(markers)], color="C%d" % (k % 10), alpha=0.85)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("build time per primitive (ns)")
+    ax.set_ylabel("closest-hit Mrays/s (geomean over ray classes)")
+    ax.set_title("Build cost against trace speed (one point per accelerator and scene)",
+                 fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    if points:
+        ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    _save(fig, path)

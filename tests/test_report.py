@@ -9,6 +9,8 @@ cell of the Markdown tables with the value it stands for.
 """
 
 import argparse
+import copy
+import csv
 import glob
 import json
 import math
@@ -40,6 +42,17 @@ def run_report(data_dir, out_dir=None):
         raise AssertionError("make_report failed (%d): %s\n%s" % (p.returncode, " ".join(cmd),
                                                                   p.stderr))
     return p
+
+
+def report_of(base, files):
+    """Draw the report of a result directory `base` holding only `files` ({name under
+    results/: JSON}) and return its report.md."""
+    os.makedirs(os.path.join(base, "results"))
+    for name, raw in files.items():
+        with open(os.path.join(base, "results", name), "w") as f:
+            json.dump(raw, f)
+    run_report(base)
+    return open(os.path.join(base, "report.md"), encoding="utf-8").read()
 
 
 def parse_tables(markdown):
@@ -84,7 +97,61 @@ def bench_files(data_dir, sub=""):
 
 
 def entries_by_name(raw):
-    return {b["name"]: b for b in raw["benchmarks"]}
+    """{benchmark name: entry}; with repetitions the mean aggregate stands for the benchmark
+    (as in the report)."""
+    out, means = {}, {}
+    for b in raw["benchmarks"]:
+        if b.get("run_type") == "aggregate":
+            if b.get("aggregate_name") == "mean":
+                means[b["run_name"]] = b
+            continue
+        out.setdefault(b["name"], b)
+    out.update(means)
+    return out
+
+
+def mean_or_value(raw, name, key):
+    """The value the report shows for benchmark `name`: the mean aggregate with repetitions,
+    else the single run's."""
+    for b in raw["benchmarks"]:
+        if b.get("run_name") == name and b.get("aggregate_name") == "mean":
+            return b[key]
+    return entries_by_name(raw)[name][key]
+
+
+def ratio_entry(raw, kind, scene, accel, rays, reference="embree"):
+    for e in raw["accelbench"].get("ratios") or []:
+        if (e["scene"], e["accel"], e["query"], e["rays"], e["reference"]) == \
+                (scene, accel, kind, rays, reference):
+            return e
+    return None
+
+
+RATIO_CELL = re.compile(r"^(\S+) \[(\S+), (\S+)\]( wide)?$")
+
+
+def check_ratio_cell(cell, raw, kind, scene, accel, rays, where):
+    """A 'vs Embree' cell: the JSON's median [ci95] (flagged 'wide' exactly when the interval
+    is wider than 10 % of the median) when the file has ratios, else the plain Mrays/s ratio."""
+    e = ratio_entry(raw, kind, scene, accel, rays)
+    if accel == "embree":
+        assert cell == "1", "%s: Embree against itself reads %r" % (where, cell)
+        return
+    if raw["accelbench"].get("ratios") is None:
+        v = mean_or_value(raw, "%s/%s/%s/%s" % (kind, scene, accel, rays), "Mrays_per_s")
+        v /= mean_or_value(raw, "%s/%s/embree/%s" % (kind, scene, rays), "Mrays_per_s")
+        same_number(cell, v, where)
+        return
+    assert e is not None, where + ": no ratio entry in the JSON for " + cell
+    m = RATIO_CELL.match(cell)
+    assert m, "%s: %r is not 'median [low, high]'" % (where, cell)
+    low, high = e["ci95"]
+    same_number(m.group(1), e["median"], where + " median")
+    same_number(m.group(2), low, where + " low")
+    same_number(m.group(3), high, where + " high")
+    wide = (high - low) > 0.1 * e["median"]
+    assert bool(m.group(4)) == wide, "%s: flag %r, interval width %g of %g" % (
+        where, m.group(4), high - low, e["median"])
 
 
 def pair_state(raw, scene, accel):
@@ -144,7 +211,7 @@ class Checks:
             assert "://" not in attr and not attr.startswith("/"), "external link " + attr
 
     def test_throughput_tables_equal_json(self):
-        checked = 0
+        checked = ratio_cells = 0
         for path in bench_files(self.data):
             raw = json.load(open(path))
             ents = entries_by_name(raw)
@@ -162,12 +229,17 @@ class Checks:
                         if not m:
                             continue
                         kind = "trace" if m.group(2) == "closest hit" else "occluded"
-                        v = ents["%s/%s/%s/%s" % (kind, s, accel, m.group(1))]["Mrays_per_s"]
-                        if m.group(3) == "vs Embree":
-                            v /= ents["%s/%s/embree/%s" % (kind, s, m.group(1))]["Mrays_per_s"]
-                        same_number(cell, v, "%s %s %s" % (s, accel, col))
+                        name = "%s/%s/%s/%s" % (kind, s, accel, m.group(1))
+                        if m.group(3) == "Mrays/s":
+                            same_number(cell, mean_or_value(raw, name, "Mrays_per_s"),
+                                        "%s %s %s" % (s, accel, col))
+                        else:
+                            check_ratio_cell(cell, raw, kind, s, accel, m.group(1),
+                                             "%s %s %s" % (s, accel, col))
+                            ratio_cells += 1
                         checked += 1
         assert checked >= 20, "only %d throughput cells checked" % checked
+        assert ratio_cells >= 8, "only %d ratio cells checked" % ratio_cells
 
     def test_build_and_work_tables_equal_json(self):
         checked = 0
@@ -275,9 +347,9 @@ class Checks:
 
     def test_provenance_and_scene_hashes(self):
         cols, rows = self.tables["provenance"]
-        items = {}
-        for r in rows:
-            items.setdefault(r[0], []).append(r[1])
+        labels = [r[0] for r in rows]
+        assert len(labels) == len(set(labels)), "an item has several rows: %s" % labels
+        items = {r[0]: r[1] for r in rows}  # values of several files share one cell
         for path in bench_files(self.data):
             raw = json.load(open(path))
             prov = raw["accelbench"]["provenance"]
@@ -290,13 +362,19 @@ class Checks:
             embree = [p["info"]["details"] for p in raw["accelbench"]["pairs"]
                       if p["accel"] == "embree" and "info" in p]
             for e in embree:
-                assert any(e in v for v in items["Embree (from its build details)"])
+                assert e in items["Embree (from its build details)"]
             cols, rows = self.tables["scenes"]
             by_scene = row_map(cols, rows, "File", "Scene")
             for scene in raw["accelbench"]["scenes"]:
                 row = by_scene[("results/" + os.path.basename(path), scene["name"])]
                 assert row["Hash"] == scene["hash"]
                 same_number(row["Primitives"], scene["primitives"], scene["name"])
+        # Provenance comes once, at the end (after every result section), with the note on
+        # Debian's debug build of Google Benchmark, collapsed in HTML.
+        heads = re.findall(r"^## (.*)$", self.md, re.M)
+        assert heads.index("Provenance") >= len(heads) - 3, heads
+        assert "debug build" in self.md and "0.01 %" in self.md
+        assert re.search(r"<details><summary>[^<]*provenance", self.html), "not collapsed"
 
     def test_crosscheck_table_equals_json(self):
         cc = json.load(open(os.path.join(self.data, "results", "crosscheck.json")))
@@ -427,7 +505,7 @@ class Checks:
         # matrix writes them), plus a timings.json: all three must be stated, with the values.
         base = os.path.join(self.work, "capped")
         shutil.copytree(self.data, base)
-        path = bench_files(base)[0]
+        path = os.path.join(base, "results", "bench-small.json")  # its scene has heatmaps
         raw = json.load(open(path))
         pair = next(p for p in raw["accelbench"]["pairs"] if not p.get("skipped"))
         cls = sorted(pair["check"])[0]
@@ -603,12 +681,7 @@ class Checks:
                 b["name"] = "/".join(parts)
                 if "run_name" in b:
                     b["run_name"] = b["name"]
-        wide = os.path.join(self.work, "wide")
-        os.makedirs(os.path.join(wide, "results"))
-        with open(os.path.join(wide, "results", "bench-small.json"), "w") as f:
-            json.dump(raw, f)
-        run_report(wide)
-        md = open(os.path.join(wide, "report.md"), encoding="utf-8").read()
+        md = report_of(os.path.join(self.work, "wide"), {"bench-small.json": raw})
         assert "bvh-wide: where its speed comes from" in md
         cols, rows = parse_tables(md)["bvh-wide"]
         by = entries_by_name(raw)
@@ -624,8 +697,193 @@ class Checks:
             assert row["bvh-wide tests"] == fmt(by[name("bvh-wide")]["intersection_tests_per_ray"])
             checked += 1
         assert checked >= 4, "only %d rows" % checked
-        # Without bvh-wide (the shipped data) the section is absent rather than empty.
-        assert "bvh-wide: where its speed comes from" not in self.md
+        # Without bvh-wide the section is absent rather than empty.
+        md = report_of(os.path.join(self.work, "no-wide"),
+                       {"bench-small.json": json.load(open(src))})
+        assert "bvh-wide: where its speed comes from" not in md
+        # With repetitions (bench-reps.json) its ratios carry intervals from the JSON.
+        cols, rows = self.tables["bvh-wide"]
+        raw = json.load(open(os.path.join(self.data, "results", "bench-reps.json")))
+        with_ci = 0
+        for r in rows:
+            row = dict(zip(cols, r))
+            kind = "trace" if row["Query"] == "closest hit" else "occluded"
+            e = ratio_entry(raw, kind, row["Scene"], "bvh-wide", row["Rays"])
+            if e is None:
+                continue
+            check_ratio_cell(row["bvh-wide vs Embree"], raw, kind, row["Scene"], "bvh-wide",
+                             row["Rays"], str(row))
+            b = ratio_entry(raw, kind, row["Scene"], "bvh", row["Rays"])
+            per = sorted(x / y for x, y in zip(e["per_round"], b["per_round"]))
+            m = RATIO_CELL.match(row["bvh-wide vs bvh"])
+            assert m, row
+            # 5 rounds: the median and the range of the paired rounds.
+            assert m.group(1) == fmt(per[2]) and m.group(2) == fmt(per[0]) and \
+                m.group(3) == fmt(per[4]), (row, per)
+            with_ci += 1
+        assert with_ci >= 4, "only %d bvh-wide rows with intervals" % with_ci
+
+    def test_no_absolute_paths_in_outputs(self):
+        # The report is drawn into a temporary folder from data in the source tree: neither
+        # folder may be named in any output file (paths are relative to the output folder).
+        outputs = [os.path.join(dp, n) for dp, _, names in os.walk(self.out) for n in names
+                   if not n.endswith(".png")]
+        assert len(outputs) >= 2, outputs
+        for path in outputs:
+            text = open(path, encoding="utf-8").read()
+            for absolute in (self.work, self.data, ROOT):
+                assert absolute not in text, "%s names %s" % (path, absolute)
+        # The test data lies far from the output folder: named by its folder name only.
+        assert "Generated from a result directory named 'data' outside this folder" in \
+            self.md, self.md[:400]
+        sub = os.path.join(self.work, "inside")
+        shutil.copytree(self.data, os.path.join(sub, "data"))
+        run_report(os.path.join(sub, "data"), os.path.join(sub, "out"))
+        md = open(os.path.join(sub, "out", "report.md"), encoding="utf-8").read()
+        assert "the result directory ../data (relative to this folder)" in md, md[:400]
+        assert sub not in md
+
+    def test_ratio_notes(self):
+        # A file without ratios says no interval was measured; one with ratios explains the
+        # interval and the flag; both say which Embree the ratios use and, on this CPU kind
+        # (native ISA = the same-ISA target), that the two coincide.
+        paras = self.md.split("\n\n")
+        for path in bench_files(self.data):
+            raw = json.load(open(path))
+            name = os.path.basename(path)
+            i = next(k for k, p in enumerate(paras) if ("From results/%s;" % name) in p)
+            text = next(p for p in paras[i:] if p.startswith("Rays per second"))
+            if raw["accelbench"].get("ratios") is None:
+                assert "No interval was measured" in text, text
+            else:
+                assert "interval" in text and "'wide'" in text and "10 %" in text, text
+                isa = next(e["reference_isa"] for e in raw["accelbench"]["ratios"])
+                if isa == raw["accelbench"]["config"]["same_isa"]:
+                    assert ("runs at ISA %s on this CPU" % isa) in text, text
+                    assert "the native ratio is the same-ISA ratio" in text, text
+
+    def test_same_isa_reference_is_named(self):
+        # A file with a forced-ISA Embree (as bench writes it on an AVX-512 CPU): its ratios
+        # get their own column, and the text says which reference each column uses.
+        src = os.path.join(self.data, "results", "bench-reps.json")
+        raw = json.load(open(src))
+        extra = [copy.deepcopy(e) for e in raw["accelbench"]["ratios"]]
+        for e in extra:
+            e["reference"] = e["reference_spec"] = "embree:isa=avx2"
+            e["median"] *= 1.25
+            e["ci95"] = [x * 1.25 for x in e["ci95"]]
+        raw["accelbench"]["ratios"] += extra
+        pair = next(p for p in raw["accelbench"]["pairs"] if p["accel"] == "embree")
+        forced = copy.deepcopy(pair)
+        forced["accel"] = forced["spec"] = "embree:isa=avx2"
+        raw["accelbench"]["pairs"].append(forced)
+        for e in raw["accelbench"]["ratios"]:
+            e["reference_isa"] = "avx512" if e["reference"] == "embree" else "avx2"
+        md = report_of(os.path.join(self.work, "isa"), {"bench-reps.json": raw})
+        scene = raw["accelbench"]["scenes"][0]["name"]
+        cols, rows = parse_tables(md)["throughput file=bench-reps.json scene=%s" % scene]
+        assert "primary closest hit vs Embree isa=avx2" in cols, cols
+        row = dict(zip(cols, next(r for r in rows if r[0] == "bvh-wide")))
+        e = next(x for x in extra if x["accel"] == "bvh-wide" and x["query"] == "trace"
+                 and x["rays"] == "primary")
+        assert row["primary closest hit vs Embree isa=avx2"].startswith(
+            "%s [%s, %s]" % (fmt(e["median"]), fmt(e["ci95"][0]), fmt(e["ci95"][1]))), row
+        assert "native Embree (ISA avx512" in md and "uses embree:isa=avx2 (ISA avx2)" in md
+
+    def json_ratio(self, raw, kind, scene, accel, rays):
+        """(median, ci95 or None, per_round or None) of accel / native Embree from the JSON."""
+        if accel == "embree":
+            return 1.0, None, None
+        e = ratio_entry(raw, kind, scene, accel, rays)
+        if e is not None:
+            return e["median"], e["ci95"], e["per_round"]
+        a = mean_or_value(raw, "%s/%s/%s/%s" % (kind, scene, accel, rays), "Mrays_per_s")
+        b = mean_or_value(raw, "%s/%s/embree/%s" % (kind, scene, rays), "Mrays_per_s")
+        return a / b, None, None
+
+    def test_summary_csv_equals_json(self):
+        path = os.path.join(self.out, "summary.csv")
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        assert rows and list(rows[0]) == ["scene", "accel", "query", "rays", "mrays_per_s",
+                                          "ratio", "ci_low", "ci_high", "build_ms",
+                                          "bytes_per_prim"], rows[:1]
+        got = {(r["scene"], r["accel"], r["query"], r["rays"]): r for r in rows}
+        assert len(got) == len(rows), "duplicate rows"
+        want = 0
+        for p in bench_files(self.data):
+            raw = json.load(open(p))
+            embree_ok = {s["name"]: pair_state(raw, s["name"], "embree") == "ok"
+                         for s in raw["accelbench"]["scenes"]}
+            for pair in raw["accelbench"]["pairs"]:
+                s, a = pair["scene"], pair["accel"]
+                if pair_state(raw, s, a) != "ok":
+                    assert not any(k[:2] == (s, a) for k in got), "failed pair %s listed" % a
+                    continue
+                for c in raw["accelbench"]["config"]["ray_classes"]:
+                    for kind in ("trace", "occluded"):
+                        r = got[(s, a, kind, c)]
+                        want += 1
+                        name = "%s/%s/%s/%s" % (kind, s, a, c)
+                        assert float(r["mrays_per_s"]) == mean_or_value(raw, name,
+                                                                        "Mrays_per_s"), r
+                        b = "build/%s/%s" % (s, a)
+                        assert float(r["build_ms"]) == mean_or_value(raw, b, "build_ms"), r
+                        assert float(r["bytes_per_prim"]) == mean_or_value(
+                            raw, b, "bytes_per_prim"), r
+                        if not embree_ok[s]:
+                            assert r["ratio"] == "", r
+                            continue
+                        med, ci, _ = self.json_ratio(raw, kind, s, a, c)
+                        assert abs(float(r["ratio"]) - med) <= 1e-12 * med, (r, med)
+                        if ci:
+                            assert (float(r["ci_low"]), float(r["ci_high"])) == tuple(ci), r
+                        else:
+                            assert r["ci_low"] == r["ci_high"] == "", r
+        assert want == len(rows) and want >= 30, (want, len(rows))
+
+    def test_summary_matrix_and_tex_equal_json(self):
+        # The matrix recomputed from the JSON: per accelerator, query and class, the geometric
+        # mean over scenes; per round (5 rounds: median and range) when every scene has rounds.
+        cells = {}
+        for p in bench_files(self.data):
+            raw = json.load(open(p))
+            for sc in raw["accelbench"]["scenes"]:
+                s = sc["name"]
+                if pair_state(raw, s, "embree") != "ok":
+                    continue
+                for pair in raw["accelbench"]["pairs"]:
+                    a = pair["accel"]
+                    if a == "embree" or pair["scene"] != s or pair_state(raw, s, a) != "ok":
+                        continue
+                    for c in raw["accelbench"]["config"]["ray_classes"]:
+                        for kind, label in (("trace", "closest hit"), ("occluded", "occlusion")):
+                            cells.setdefault((a, "%s %s" % (c, label)), []).append(
+                                self.json_ratio(raw, kind, s, a, c))
+        cols, rows = self.tables["summary"]
+        assert cols[0] == "Accelerator" and rows
+        with_interval = 0
+        for r in rows:
+            for col, cell in zip(cols[1:], r[1:]):
+                vals = cells.get((r[0], col))
+                assert vals, (r[0], col, cell)
+                g = lambda xs: math.exp(sum(math.log(x) for x in xs) / len(xs))
+                if all(v[2] for v in vals):
+                    per = sorted(g([v[2][k] for v in vals]) for k in range(5))
+                    want = "%s [%s, %s]" % (fmt(per[2]), fmt(per[0]), fmt(per[4]))
+                    assert cell.startswith(want), (r[0], col, cell, want)
+                    with_interval += 1
+                else:
+                    assert cell == fmt(g([v[0] for v in vals])), (r[0], col, cell)
+        assert with_interval >= 4, with_interval
+        tex = open(os.path.join(self.out, "summary.tex"), encoding="utf-8").read()
+        assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex
+        body = tex.split("\\midrule")[1].split("\\bottomrule")[0].strip().split("\n")
+        assert [ln.rstrip(" \\").split(" & ") for ln in body] == rows, (body, rows)
+        # The summary is the first section, and says what it found.
+        assert re.findall(r"^## (.*)$", self.md, re.M)[0] == "Summary"
+        first = self.md.split("## Summary")[1].split("\n\n")[1]
+        assert first.startswith("- ") and "x Embree" in first, first
 
     def test_formatting_rule(self):
         cases = [(3, "3"), (1.0, "1"), (0.5, "0.5"), (12.34567, "12.35"),

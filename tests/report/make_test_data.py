@@ -7,8 +7,9 @@ The benchmark, scaling and cross-check JSON and the image come from the real pro
 scenes (so their format is the real one); the heatmaps and the extra section are synthetic
 (seeded numpy), because only their format matters to the report. A second bench file uses
 Embree as the pre-check reference, so exact accelerators fail the pre-check there: that is
-the real program's way of producing a failed pair. Needs accelbench built with at least
-linear, bvh and embree. Keep the directory well under 300 KB.
+the real program's way of producing a failed pair; a third (bench-reps.json) is timed with
+--repetitions 5, so it has Google Benchmark's aggregates and accelbench.ratios with intervals.
+Needs accelbench built with at least linear, bvh, bvh-wide and embree. Keep the directory well under 300 KB.
 """
 
 import argparse
@@ -61,6 +62,9 @@ def main():
         ["--out", "results/bench-small.json"], out)
     run([exe, "bench", "spd:tetra:3", "--accels", accels, "--reference", "embree"] + quick +
         ["--out", "results/bench-vs-embree.json"], out, ok=(0, 1))
+    # With repetitions: Google Benchmark's aggregates and accelbench.ratios (median, ci95).
+    run([exe, "bench", "spd:gears:1", "--accels", "bvh,bvh-wide,embree", "--repetitions", "5"]
+        + quick + ["--out", "results/bench-reps.json"], out)
     # Scaling: SPD tetra at three sizes, and random soups (OBJ files named soup-N, so their
     # scene names match those of the soup:N generator).
     run([exe, "bench", "spd:tetra:1", "spd:tetra:2", "spd:tetra:3", "--accels", "linear,bvh"]
