@@ -376,19 +376,27 @@ json run_effect_costs(const EffectCostArgs& args, std::ostream& log) {
         json scope = json::array();
         for (const std::string& file : args.scenes) {
             const Scene scene = load_scene(file);
-            const std::vector<std::string> fx =
-                analyse_effects(scene, std::max(1, scene.settings.spp)).names();
+            const EffectSet set = analyse_effects(scene, std::max(1, scene.settings.spp));
+            const std::vector<std::string> fx = set.names();
+            // Distributed effects (sampled stochastically, Cook et al. 1984) are what the
+            // stage is about; a Whitted scene's shadows and mirrors cost what its bench says.
+            const bool distributed = set.stochastic();
             const bool moves = scene.prims.count(PrimKind::MovingTriangle) +
                                    scene.prims.count(PrimKind::MovingSphere) >
                                0;
             const std::string name = bench_scene_name(file);
-            scope.push_back({{"scene", name}, {"effects", fx}, {"moving", moves}});
-            if (!fx.empty()) with_effects.push_back({name, file, "", nullptr});
+            scope.push_back({{"scene", name},
+                             {"effects", fx},
+                             {"distributed", distributed},
+                             {"moving", moves}});
+            if (distributed) with_effects.push_back({name, file, "", nullptr});
             moving = moving || moves;
         }
         out["scenes"] = scope;
         if (with_effects.empty())
-            out["skipped_effects"] = "none of the report's scenes calls for a distributed effect";
+            out["skipped_effects"] = "none of the report's scenes calls for a distributed effect "
+                                     "(soft shadows, glossy, translucency, depth of field, "
+                                     "motion blur)";
         else
             out["effects"] = effect_costs(args, with_effects, log);
         if (moving)

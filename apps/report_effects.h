@@ -15,9 +15,9 @@ struct EffectCostArgs {
     std::string accels = "all"; ///< accelerators for the motion-blur part (`all` or a list)
     /// The report's own scenes (files or generator specs); empty: the issue-7 effect scenes and
     /// the motion study (the default scene set). Otherwise only these scenes are measured: the
-    /// effect part on those that call for a distributed effect, the motion part only if one of
-    /// them has moving primitives; a stage none of them calls for is skipped, and the JSON's
-    /// "skipped" says why.
+    /// effect part on those that call for a distributed (stochastic) effect, the motion part only
+    /// if one of them has moving primitives; a stage none of them calls for is skipped, and the
+    /// JSON's "skipped" says why.
     std::vector<std::string> scenes;
     std::string json_out; ///< where to write the result (atomically); empty: not written
 };

@@ -453,7 +453,8 @@ class Report:
         d.para("Rays per second in millions, one thread unless the provenance says otherwise. "
                + (self.ratio_legend(f) + " " + self.isa_note(f, scene) if embree_ok else
                   "Embree was not measured successfully here, so no ratios are given."))
-        d.table("throughput " + key, cols, rows)
+        d.collapsed_table("throughput " + key, cols, rows,
+                          "Mrays/s and ratios of %s" % scene)
         groups = ["%s %s" % (c, label) for c in classes for _, label in KINDS]
         series = {}
         for a in accels:
@@ -507,7 +508,7 @@ class Report:
                "other stage of the pair reused); bytes count the structure (for Embree its reported memory plus shared buffers). "
                "A 0 in a structure field can also mean the accelerator does not report it "
                "(AccelInfo leaves such fields at 0; Embree reports no node counts or SAH cost).")
-        d.table("build " + key, cols, rows)
+        d.collapsed_table("build " + key, cols, rows, "build and structure of %s" % scene)
         path, rel = self.plot_path("build-%s-%s" % (f.name[:-5], scene))
         plots.build_and_memory(path, "%s: build time and memory" % scene, accels, build_ms, bpp,
                                labels)
@@ -521,7 +522,8 @@ class Report:
                                 or {}).items()):
                 extra_rows.append([a, k, fmt(v)])
         if extra_rows:
-            d.table("extra " + key, ["Accelerator", "Figure", "Value"], extra_rows)
+            d.collapsed_table("extra " + key, ["Accelerator", "Figure", "Value"], extra_rows,
+                              "structure-specific figures of %s" % scene)
 
         # Traversal work per ray.
         cols = ["Accelerator", "Ray class", "Steps/ray (closest hit)", "Tests/ray (closest hit)",
@@ -543,7 +545,7 @@ class Report:
                "accelerator counts its own steps (nodes, cells or leaves visited); Embree's "
                "internal traversal is not visible, so its steps read 0 and its tests count "
                "only user-geometry primitives.")
-        d.table("work " + key, cols, rows)
+        d.collapsed_table("work " + key, cols, rows, "work per ray on %s" % scene)
 
         # The pre-check that decides whether a pair is timed.
         rows = []
@@ -556,8 +558,9 @@ class Report:
                                                               "failed")])
         if rows:
             d.heading(2, "Pre-check against %s" % fmt(f.config.get("reference", NOT_RECORDED)))
-            d.table("precheck " + key, ["Accelerator", "Ray class", "Rays", "Identical",
-                                        "Classified", "Failed"], rows)
+            d.collapsed_table("precheck " + key, ["Accelerator", "Ray class", "Rays",
+                                                  "Identical", "Classified", "Failed"], rows,
+                              "pre-check of %s" % scene)
         self.caps_section(f, scene, accels)
 
     def caps_section(self, f, scene, accels):
@@ -639,7 +642,7 @@ class Report:
                                 qname, []).append((float(n), y))
         cols = ["Family", "Scene", "N", "Accelerator", "Build ms"]
         cols += ["%s %s Mrays/s" % (c, label) for c in classes_all for _, label in KINDS]
-        d.table("scaling-data", cols + ["Status"], rows)
+        d.collapsed_table("scaling-data", cols + ["Status"], rows, "scaling measurements")
 
         fit_rows = []
         for fam in sorted(points):
@@ -730,8 +733,9 @@ class Report:
                 d.items(["unreadable heatmap " + b for b in bad])
             if not arrays:
                 continue
-            d.table("heatmap scene=%s" % scene, ["Accelerator", "Quantity", "Width", "Height",
-                                                 "Mean per pixel", "Max per pixel"], rows)
+            d.collapsed_table("heatmap scene=%s" % scene,
+                              ["Accelerator", "Quantity", "Width", "Height", "Mean per pixel",
+                               "Max per pixel"], rows, "heatmap statistics of %s" % scene)
             metrics = [m for m in ("steps", "tests") if any(m in v for v in arrays.values())]
             metrics += sorted({m for v in arrays.values() for m in v} - set(metrics))
             path, rel = self.plot_path("heatmap-%s" % scene)
@@ -790,9 +794,10 @@ class Report:
                              fmt(r.get("failed")),
                              ", ".join("%s %s" % (k, fmt(v)) for k, v in failures.items())
                              or "none"])
-        d.table("crosscheck", ["Scene", "Reference", "Accelerator", "Ray class", "Rays",
-                               "Identical", "Classified", "Classified kinds", "Failed",
-                               "Failure kinds"], rows)
+        d.collapsed_table("crosscheck", ["Scene", "Reference", "Accelerator", "Ray class",
+                                         "Rays", "Identical", "Classified", "Classified kinds",
+                                         "Failed", "Failure kinds"], rows,
+                          "cross-check per scene, accelerator and ray class")
         repro = [r.get("reproduce") for s in cc.get("scenes", []) or []
                  for r in s.get("results", []) or [] if r.get("reproduce")]
         if repro:

@@ -28,6 +28,13 @@ class Document:
         self.blocks.append(("table", key, [str(c) for c in columns],
                             [[str(c) for c in r] for r in rows], colours))
 
+    def collapsed_table(self, key, columns, rows, what):
+        """A table collapsed in HTML behind "Show the table: `what` (N rows)"; Markdown keeps
+        it in full."""
+        self.details("Show the table: %s (%d rows)" % (what, len(rows)))
+        self.table(key, columns, rows)
+        self.end_details()
+
     def details(self, summary):
         """Start a block collapsed in HTML (<details>, `summary` its visible line) up to the
         matching end_details(); Markdown shows the content as is (for diffs)."""
@@ -76,6 +83,7 @@ class Document:
         if toc:
             out.append('<nav><ul>' + "".join('<li><a href="#s%d">%s</a></li>' % (i, e(t))
                                              for i, t in toc) + "</ul></nav>")
+        out.append("<main>")
         for i, b in enumerate(self.blocks):
             if b[0] == "h":
                 out.append('<h%d id="s%d">%s</h%d>' % (b[1] + 1, i, e(b[2]), b[1] + 1))
@@ -101,12 +109,19 @@ class Document:
                 out.append('<figure><a href="%s"><img src="%s" alt="%s"></a>'
                            "<figcaption>%s</figcaption></figure>"
                            % (e(b[1]), e(b[1]), e(b[2]), e(b[2])))
-        out.append("</body></html>")
+        out.append("</main></body></html>")
         return "\n".join(out) + "\n"
 
 
 _CSS = """
-body { font-family: sans-serif; margin: 2em; max-width: 110em; }
+body { font-family: sans-serif; margin: 0; }
+nav { position: fixed; top: 0; left: 0; bottom: 0; width: 15em; overflow-y: auto;
+      background: #f4f4f8; border-right: 1px solid #ccc; font-size: 0.85em; }
+nav ul { list-style: none; padding: 0.5em 0.8em; margin: 0; }
+nav li { margin: 0.25em 0; }
+nav a { color: #225; text-decoration: none; }
+main, body > h1 { margin-left: 17em; margin-right: 1.5em; max-width: 90em; }
+h2 { border-top: 1px solid #ccc; padding-top: 0.6em; }
 table { border-collapse: collapse; margin: 0.5em 0 1.5em 0; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.2em 0.5em; text-align: right; }
 th { background: #eee; }

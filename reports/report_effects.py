@@ -60,8 +60,10 @@ def add_section(doc, data, plot_path):
     doc.heading(2, "Cost of each effect")
     if data.get("scenes"):
         doc.para("Measured on the report's own scenes only: " + "; ".join(
-            "%s (effects: %s%s)" % (s.get("scene"), ", ".join(s.get("effects") or []) or "none",
-                                    ", moving" if s.get("moving") else "")
+            "%s (effects: %s%s%s)" % (s.get("scene"),
+                                      ", ".join(s.get("effects") or []) or "none",
+                                      "" if s.get("distributed") else "; none distributed",
+                                      ", moving" if s.get("moving") else "")
             for s in data["scenes"] if isinstance(s, dict)) + ".")
     if not eff and data.get("skipped_effects"):
         doc.para(NOT_MEASURED + ": " + str(data["skipped_effects"]) + ".")

@@ -52,3 +52,12 @@ if(TARGET accelbench AND TARGET accel_linear AND TARGET accel_bvh)
                    $<TARGET_FILE:accelbench>)
   set_tests_properties(report_bench PROPERTIES LABELS unit TIMEOUT 300)
 endif()
+
+# The report page in headless Chromium (Debian's `chromium`, installed by
+# cmake/install-deps.sh): renders, every image loads, no console errors, summary first.
+# Without chromium the test is skipped (exit 77) and says why.
+add_test(NAME report_browser
+         COMMAND "${report_python}" ${CMAKE_CURRENT_SOURCE_DIR}/../test_report_browser.py
+                 --data ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set_tests_properties(report_browser PROPERTIES LABELS unit TIMEOUT 300 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "MPLBACKEND=Agg;MPLCONFIGDIR=${CMAKE_CURRENT_BINARY_DIR}/mplconfig")
