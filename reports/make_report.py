@@ -470,14 +470,17 @@ class Report:
             series[a] = vals
         if groups:
             path, rel = self.plot_path("throughput-%s-%s" % (f.name[:-5], scene))
-            plots.grouped_bars(
+            plots.small_multiples(
                 path, "%s: throughput %s" % (scene, "relative to Embree" if embree_ok else
                                              "(Mrays/s)"),
-                groups, series, "x Embree" if embree_ok else "Mrays/s",
-                reference=1.0 if embree_ok else None, logy=True,
+                groups, series, "x Embree (log)" if embree_ok else "Mrays/s (log)",
+                reference=1.0 if embree_ok else None,
                 missing_label=lambda a, i: blocked_cell(states[a][0]).split(":")[0])
-            d.image(rel, "%s: throughput per accelerator and ray class%s" %
-                    (scene, " relative to Embree (dashed line = Embree)" if embree_ok else ""))
+            d.image(rel, "%s: one panel per query and ray class, one bar per accelerator%s. "
+                    "Read across a panel for who is fastest on that kind of ray, down the "
+                    "panels for how the order changes with the ray class." %
+                    (scene, ": its ratio to Embree (dashed line = Embree; right of it is "
+                     "faster)" if embree_ok else ": Mrays/s"))
 
         # Build time and structure.
         cols = ["Accelerator", "Spec", "Build ms", "Bytes", "Bytes/prim", "Nodes", "Leaves",
@@ -700,7 +703,8 @@ class Report:
             d.para(NOT_MEASURED + ": no heatmaps/*.npy in the result directory.")
             return
         d.para("Traversal steps and intersection tests per pixel for the primary rays. Within a "
-               "scene, all accelerators share one colour scale per quantity.")
+               "scene, all accelerators share one logarithmic colour scale per quantity; "
+               "Embree's traversal is not visible to us, so its steps read 'no counters'.")
         for scene, by_accel in sorted(self.data.heatmaps.items()):
             d.heading(2, "Heatmaps: %s" % scene)
             skipped = []
@@ -740,7 +744,11 @@ class Report:
             metrics += sorted({m for v in arrays.values() for m in v} - set(metrics))
             path, rel = self.plot_path("heatmap-%s" % scene)
             plots.heatmap_grid(path, "%s: work per pixel" % scene, arrays, metrics)
-            d.image(rel, "%s: per-pixel work, shared colour scale per quantity" % scene)
+            d.image(rel, "%s: work per pixel of the primary rays, one log colour scale per "
+                         "quantity shared by all accelerators (bright: more work, white: "
+                         "none). Bright regions show where a structure struggles "
+                         "(silhouettes, dense geometry); a baseline that reports no counters "
+                         "says so." % scene)
             pair = next((p for p in DIFF_PAIRS if p[0] in arrays and p[1] in arrays), None)
             if pair is None and len(arrays) >= 2:
                 pair = tuple(sorted(arrays)[:2])

@@ -99,25 +99,27 @@ def add_section(doc, acc, plot_path):
     path, rel = plot_path("accuracy-error-vs-time")
     draw(path, series)
     doc.image(rel, "Accuracy versus time: total error rate against time ratio (1 = default; "
-                   "a zero error rate is drawn at the bottom edge)")
+                   "a zero error rate is drawn at the bottom edge). The line is the Pareto "
+                   "front (no other knob is both faster and more accurate); only its points "
+                   "are labelled. Read it for the cheapest way to a given error rate.")
 
 
 def draw(path, series):
     positive = [p[1] for pts in series.values() for p in pts if p[1] > 0]
     floor = min(positive) / 10.0 if positive else 1e-6
-    fig, ax = plt.subplots(layout="constrained", figsize=(7.5, 5.0))
-    # Labels on the first full series and on single-point series only, to stay legible.
-    labelled = None
+    fig, ax = plt.subplots(layout="constrained", figsize=(8.5, 5.2), dpi=plots.DPI)
+    allpts = []
     for k, (name, pts) in enumerate(sorted(series.items())):
         xs = [p[0] for p in pts]
         ys = [max(p[1], floor) for p in pts]
         ax.scatter(xs, ys, label=name, color="C%d" % (k % 10), s=22)
-        if len(pts) > 1 and labelled is not None:
-            continue
-        if len(pts) > 1:
-            labelled = name
-        for x, y, label in zip(xs, ys, [p[2] for p in pts]):
-            ax.annotate(label, (x, y), fontsize=6, xytext=(3, 2), textcoords="offset points")
+        allpts += [(x, y, "%s %s" % (name, p[2])) for x, y, p in zip(xs, ys, pts)]
+    # The error-versus-time Pareto front over every accelerator and knob: only its points are
+    # labelled (the others are dominated: slower and no more accurate), without overlaps.
+    front = plots.pareto_front(allpts)
+    if len(front) > 1:
+        ax.step([p[0] for p in front], [p[1] for p in front], where="post", color="0.3",
+                lw=0.9, label="Pareto front")
     ax.set_yscale("log")
     ax.axhline(floor, color="0.6", lw=0.6, ls=":")
     ax.axvline(1.0, color="0.6", lw=0.6, ls="--")
@@ -126,6 +128,7 @@ def draw(path, series):
     ax.set_title("Accuracy versus time", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
+    plots.place_labels(ax, front)
     fig.savefig(path, dpi=plots.DPI, metadata={"Software": None})
     plt.close(fig)
 

@@ -4,6 +4,7 @@ is given; a None value is drawn as a gap with a label, never as a number."""
 import math
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
@@ -52,6 +53,52 @@ def grouped_bars(path, title, groups, series, ylabel, reference=None, logy=False
         ax.set_yscale("log")
     ax.legend(fontsize=7, ncol=min(4, max(1, len(names))))
     ax.grid(axis="y", alpha=0.3)
+    _save(fig, path)
+
+
+def small_multiples(path, title, groups, series, xlabel, reference=None, missing_label=None):
+    """One panel per group (query and ray class), horizontal bars, one per series
+    (accelerator), log x axis shared by all panels, so that ten accelerators times six groups
+    stay legible at 1000 px; series[name][i] may be None (its label is written instead)."""
+    names = list(series)
+    ncols = min(3, max(1, len(groups)))
+    nrows = int(math.ceil(len(groups) / float(ncols)))
+    fig, axes = plt.subplots(nrows, ncols, squeeze=False, sharex=True, layout="constrained",
+                             figsize=(11.0, nrows * (0.26 * len(names) + 1.0) + 0.4))
+    present = [v for n in names for v in series[n] if v is not None and v > 0]
+    ends = present + ([reference] if reference else [])
+    lo = min(ends) / 1.5 if ends else 0.1  # bars start at the left edge of a log axis
+    hi = max(ends) * 2.0 if ends else 10.0
+    y = np.arange(len(names))
+    for i, ax in enumerate(axes.flat):
+        if i >= len(groups):
+            ax.axis("off")
+            continue
+        vals = [series[n][i] for n in names]
+        for k, v in enumerate(vals):
+            if v is not None and v > 0:
+                ax.barh(k, v - lo, left=lo, color="C%d" % (k % 10), height=0.7)
+                ax.text(v, k, " %.3g" % v, va="center", fontsize=7)
+            elif missing_label is not None:
+                ax.text(0.02, k, missing_label(names[k], i), va="center", fontsize=7,
+                        color="#900", transform=ax.get_yaxis_transform())
+        if reference is not None:
+            ax.axvline(reference, color="black", linewidth=0.8, linestyle="--")
+        ax.set_yticks(y)
+        ax.set_yticklabels(names if i % ncols == 0 else [""] * len(names), fontsize=8)
+        ax.invert_yaxis()
+        ax.set_title(groups[i], fontsize=9)
+        ax.grid(axis="x", which="both", alpha=0.3)
+        if present:
+            ax.set_xscale("log")
+            ax.set_xlim(lo, hi)
+            ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.tick_params(axis="x", labelsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel(xlabel, fontsize=8)
+    fig.suptitle(title, fontsize=10)
     _save(fig, path)
 
 
@@ -106,27 +153,41 @@ def scaling(path, title, series, fits, ylabel):
 def heatmap_grid(path, title, arrays, metrics):
     """arrays[accel][metric] -> 2-D array. One row per metric, one column per accelerator,
     with one colour scale per metric shared by all accelerators of the scene."""
+    from matplotlib.colors import LogNorm
     accels = list(arrays)
-    fig, axes = plt.subplots(len(metrics), len(accels), squeeze=False, layout="constrained",
-                             figsize=(2.8 * len(accels) + 1.2, 2.4 * len(metrics) + 0.6))
+    ncols = min(5, len(accels))
+    blocks = int(math.ceil(len(accels) / float(ncols)))
+    fig, axes = plt.subplots(len(metrics) * blocks, ncols, squeeze=False, layout="constrained",
+                             figsize=(2.1 * ncols + 1.2, 1.9 * len(metrics) * blocks + 0.6))
     for r, metric in enumerate(metrics):
+        # Log scale shared per metric, over the positive values (a baseline that reports no
+        # counters has an all-zero map: said in its panel, kept out of the scale).
         vals = [arrays[a][metric] for a in accels if metric in arrays[a]]
-        vmax = max((float(np.nanmax(v)) for v in vals if v.size), default=1.0)
-        vmin = min((float(np.nanmin(v)) for v in vals if v.size), default=0.0)
+        pos = [v[v > 0] for v in vals if np.any(v > 0)]
+        vmax = max((float(np.max(v)) for v in pos), default=1.0)
+        vmin = min((float(np.min(v)) for v in pos), default=1.0)
+        norm = LogNorm(vmin=vmin, vmax=max(vmax, vmin * 1.0001))
         im = None
+        row_axes = []
         for c, accel in enumerate(accels):
-            ax = axes[r][c]
+            ax = axes[r * blocks + c // ncols][c % ncols]
+            row_axes.append(ax)
             ax.set_xticks([])
             ax.set_yticks([])
-            if metric in arrays[accel]:
-                im = ax.imshow(arrays[accel][metric], cmap="viridis", vmin=vmin, vmax=vmax,
-                               interpolation="nearest")
-            else:
+            if metric not in arrays[accel]:
                 ax.text(0.5, 0.5, "not measured", ha="center", va="center",
                         transform=ax.transAxes)
+            elif not np.any(arrays[accel][metric] > 0):
+                ax.text(0.5, 0.5, "no counters\n(reports no %s)" % metric, ha="center",
+                        va="center", fontsize=8, color="#555", transform=ax.transAxes)
+            else:
+                a = np.where(arrays[accel][metric] > 0, arrays[accel][metric], np.nan)
+                im = ax.imshow(a, cmap="viridis", norm=norm, interpolation="nearest")
             ax.set_title("%s: %s" % (accel, metric), fontsize=8)
+        for c in range(len(accels), blocks * ncols):
+            axes[r * blocks + c // ncols][c % ncols].axis("off")
         if im is not None:
-            fig.colorbar(im, ax=list(axes[r]), shrink=0.8)
+            fig.colorbar(im, ax=row_axes, shrink=0.8, label="%s per pixel (log)" % metric)
     fig.suptitle(title, fontsize=10)
     _save(fig, path)
 
@@ -185,3 +246,33 @@ def trade_off(path, points):
     if points:
         ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     _save(fig, path)
+
+
+def pareto_front(points):
+    """The points (x, y, ...) not dominated by another (smaller or equal x and y, one
+    strictly): the best error for each time, sorted by x."""
+    front = []
+    for p in sorted(points, key=lambda q: (q[0], q[1])):
+        if not front or p[1] < front[-1][1]:
+            front.append(p)
+    return front
+
+
+def place_labels(ax, items, fontsize=7):
+    """Annotate items [(x, y, text)] so that no two labels overlap: each label goes right of
+    its point, moved up in steps of one line until its box (display pixels, estimated from
+    the text length) is free."""
+    ax.figure.canvas.draw()  # fix the transforms
+    placed = []
+    line = fontsize * 1.4
+    for x, y, text in sorted(items, key=lambda t: (t[1], t[0])):
+        px, py = ax.transData.transform((x, y))
+        w = 0.6 * fontsize * len(text)
+        dy = 0.0
+        while any(px + 4 < bx + bw and bx < px + 4 + w and py + dy < by + line and
+                  by < py + dy + line for bx, by, bw in placed):
+            dy += line
+        placed.append((px + 4, py + dy, w))
+        ax.annotate(text, (x, y), xytext=(4, dy * 72.0 / ax.figure.dpi),
+                    textcoords="offset points", fontsize=fontsize,
+                    arrowprops=dict(arrowstyle="-", color="0.6", lw=0.5) if dy else None)
