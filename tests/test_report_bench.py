@@ -33,6 +33,51 @@ def run(exe, args):
     return r.returncode
 
 
+def report_stages(exe, tmp):
+    """A report costs what was asked: --no-scaling / --no-accuracy / --no-effects leave their
+    stages out (and say so), effect costs run only for the report's own scenes that call for a
+    distributed effect, the bench is timed in rounds with intervals, and no output names the
+    machine's folders."""
+    rdir = os.path.join(tmp, "staged")
+    args = ["report", "spd:tetra:1", "--accels", "bvh,embree", "--quick", "--repetitions", "3",
+            "--no-scaling", "--no-accuracy", "--no-effects", "--out", rdir]
+    check(run(exe, args) == 0, "report with every optional stage off exits 0")
+    res = os.path.join(rdir, "results")
+    timings = json.load(open(os.path.join(res, "timings.json")))
+    stages = [st["stage"] for st in timings["stages"]]
+    check(set(timings["skipped"]) == {"scaling study", "accuracy sweep",
+                                      "effect and motion-blur costs"},
+          "the skipped stages are recorded: %s" % timings["skipped"])
+    check(not any(s.startswith(("scaling", "accuracy", "effect")) for s in stages),
+          "no skipped stage ran: %s" % stages)
+    check(not os.path.exists(os.path.join(res, "accuracy.json")) and
+          not os.path.exists(os.path.join(res, "effects.json")), "no accuracy or effect results")
+    bench = json.load(open(os.path.join(res, "bench-spd-tetra-1.json")))["accelbench"]
+    check(bench["config"]["repetitions"] == 3, "bench timed in 3 rounds")
+    ratios = [e for e in bench["ratios"] if e["accel"] == "bvh"]
+    check(len(ratios) >= 4 and all(len(e["ci95"]) == 2 for e in ratios),
+          "bvh's ratios to Embree have intervals (%d)" % len(ratios))
+    md = open(os.path.join(rdir, "report.md")).read()
+    check("Stages left out of this run" in md and "--no-accuracy" in md,
+          "the report says which stages were left out")
+    check("## Accuracy versus time" not in md and "## Scaling study" not in md,
+          "skipped stages have no section")
+    # Now with effects: the named scene calls for no distributed effect and does not move, so
+    # the stage measures nothing and says why.
+    args.remove("--no-effects")
+    check(run(exe, args) == 0, "the same report with effects exits 0 (resuming the bench)")
+    eff = json.load(open(os.path.join(res, "effects.json")))
+    check("effects" not in eff and "distributed" in eff.get("skipped_effects", ""),
+          "no effect costs for a scene without distributed effects: %s" %
+          eff.get("skipped_effects"))
+    check("motion" not in eff and "skipped_motion" in eff, "no motion study for a static scene")
+    check([s["scene"] for s in eff["scenes"]] == ["spd-tetra-1"], "only the report's scene")
+    for name in os.listdir(rdir):
+        path = os.path.join(rdir, name)
+        if os.path.isfile(path) and name.endswith((".md", ".html", ".csv", ".tex")):
+            check(tmp not in open(path).read(), "%s names no temporary folder" % name)
+
+
 def main():
     exe = sys.argv[1]
     with tempfile.TemporaryDirectory() as tmp:
@@ -133,6 +178,7 @@ def main():
         check(r.returncode != 0 and "another kind of report run" in r.stderr,
               "report refuses to resume from a --quick run's results (rc %d, %s)" %
               (r.returncode, r.stderr.strip()[-200:]))
+        report_stages(exe, tmp)
     print("%d passed, %d failed" % (len(PASSED), len(FAILED)))
     return 1 if FAILED else 0
 
