@@ -515,7 +515,10 @@ class Report:
         path, rel = self.plot_path("build-%s-%s" % (f.name[:-5], scene))
         plots.build_and_memory(path, "%s: build time and memory" % scene, accels, build_ms, bpp,
                                labels)
-        d.image(rel, "%s: build time and memory per accelerator" % scene)
+        d.image(rel, "%s: build time (left) and bytes per primitive (right) per accelerator, "
+                     "log scale. Read it with the throughput: a structure that traces fast but "
+                     "builds slowly pays off only when its build is reused for many rays." %
+                scene)
 
         extra_rows = []
         for a in accels:
@@ -668,7 +671,9 @@ class Report:
                 if series and ("closest hit" in qname or qname.startswith("build")):
                     path, rel = self.plot_path("scaling-%s-%s" % (fam, qname.split(" (")[0]))
                     plots.scaling(path, "%s: %s vs N" % (fam, qname), series, fits, qname)
-                    d.image(rel, "%s: %s against N, log-log; exponent in the legend" %
+                    d.image(rel, "%s: %s against N, log-log; the fitted exponent k of "
+                                 "time ~ N^k in the legend (1: linear growth; per-ray times "
+                                 "of a good hierarchy grow like log N, k near 0)" %
                             (fam, qname))
         d.heading(2, "Fitted exponents")
         if fit_rows:
@@ -690,7 +695,8 @@ class Report:
             if os.path.abspath(src) != os.path.abspath(dst):
                 os.makedirs(os.path.dirname(dst), exist_ok=True)
                 shutil.copyfile(src, dst)
-            d.image(rel, scene)
+            d.image(rel, "%s, rendered with the default accelerator: the scene the numbers "
+                         "above were measured on" % scene)
         scenes = [s.get("name") for f in self.data.bench for s in f.scenes]
         missing = [s for s in scenes if s not in self.data.images]
         if missing:
@@ -765,7 +771,8 @@ class Report:
             path, rel = self.plot_path("heatmap-diff-%s-%s-%s" % (scene, a, b))
             plots.heatmap_difference(path, "%s: %s minus %s (red: %s does more work)" %
                                      (scene, a, b, a), diffs)
-            d.image(rel, "%s: difference %s - %s per pixel" % (scene, a, b))
+            d.image(rel, "%s: %s minus %s per pixel on a symmetric scale: red where %s does "
+                         "more work, blue where %s does" % (scene, a, b, a, b))
 
     # Cross-check -----------------------------------------------------------------------------
 

@@ -100,7 +100,9 @@ def effect_part(doc, eff, plot_path):
                            "on / off", reference=1.0, logy=True,
                            missing_label=lambda a, i: NOT_MEASURED)
         doc.image(rel, "Ray and time ratio of each effect, effect on over forced off "
-                       "(dashed line = no cost)")
+                       "(dashed line = no cost). Where the time ratio stays below the ray "
+                       "ratio, the extra rays are cheaper than the average ray (often "
+                       "coherent shadow rays); above it, they are costlier.")
     else:
         doc.para(NOT_MEASURED + ": no effect rows.")
 
@@ -141,7 +143,8 @@ def motion_part(doc, mot, plot_path):
                                groups, series, "rays/s moving / rays/s static", reference=1.0,
                                logy=True, missing_label=lambda a, i: NOT_MEASURED)
             doc.image(rel, "Throughput of the moving variants relative to the static scene "
-                           "per accelerator (dashed line = static)")
+                           "per accelerator (dashed line = static): how much each structure "
+                           "loses to the bound inflation of moving primitives.")
     else:
         doc.para(NOT_MEASURED + ": no motion-blur rows.")
     uns = mot.get("unsupported") or []
