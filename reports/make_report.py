@@ -886,7 +886,8 @@ class Report:
         for absolute in sorted(subs, key=len, reverse=True):
             rel = subs[absolute]
             text = text.replace(absolute + os.sep, "" if rel == "." else rel + os.sep)
-            text = text.replace(absolute, rel)
+            # The folder itself, not a longer name it begins (/tmp/r in /tmp/r2).
+            text = re.sub(re.escape(absolute) + r"(?![\w.-])", lambda m: rel, text)
         return text
 
     def write(self):
