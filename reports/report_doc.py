@@ -133,6 +133,8 @@ figure { display: inline-block; margin: 0.5em; vertical-align: top; }
 img { max-width: 100%; border: 1px solid #ccc; }
 figcaption { font-size: 0.85em; color: #444; }
 details { margin: 0.5em 0 1em 0; }
+table[data-key="summary"] td, table[data-key="fastest"] td { white-space: nowrap; }
+table[data-key="summary"] { font-size: 0.82em; }
 summary { cursor: pointer; color: #225; }
 """
 

@@ -97,6 +97,10 @@ class Summary:
                         per_cell.setdefault((a, kind, c), []).append((scene, r))
         self.cells = {k: combine([r for _, r in v]) for k, v in per_cell.items()}
         self.cell_scenes = {k: len(v) for k, v in per_cell.items()}
+        # Each accelerator over every cell of its row; rows fastest first.
+        self.overall = {a: combine([self.cells[(a, k, c)] for k, _, c in self.columns
+                                    if (a, k, c) in self.cells]) for a in self.accels}
+        self.accels.sort(key=lambda a: -(self.overall[a].median if self.overall[a] else 0))
         # Fastest own structure per scene: highest combined ratio over queries and classes.
         self.fastest = []
         for f, scene in scenes_of(data):
@@ -151,35 +155,38 @@ class Summary:
             out.append("%s is the fastest own structure on %d of %d scenes, %s x Embree there "
                        "(geometric mean over those scenes, queries and ray classes)."
                        % (top, counts[top], len(self.fastest), mine.text()))
-        overall = {a: combine([self.cells[(a, k, c)] for k, _, c in self.columns
-                               if (a, k, c) in self.cells]) for a in self.accels}
-        overall = {a: r for a, r in overall.items() if r is not None}
-        if overall:
-            best = max(overall, key=lambda a: overall[a].median)
-            worst = min(overall, key=lambda a: overall[a].median)
-            out.append("Over all scenes, queries and ray classes, %s reaches %s x Embree and "
-                       "%s %s x (geometric means)." % (best, overall[best].text(), worst,
-                                                   overall[worst].text()))
+        overall = {a: r for a, r in self.overall.items() if r is not None}
+        ranked = sorted(overall, key=lambda a: -overall[a].median)
+        if ranked:
+            text = "Over all scenes, queries and ray classes, %s reaches %s x Embree" % (
+                ranked[0], overall[ranked[0]].text())
+            if len(ranked) > 1:
+                text += ", the next, %s, %s x" % (ranked[1], overall[ranked[1]].text())
+            out.append(text + " (geometric means).")
             above = sorted(a for a, r in overall.items()
                            if r.low is not None and r.low > 1.0)
             if above:
                 out.append("Faster than Embree with the whole interval above 1: %s."
                            % ", ".join(above))
         builds = self.build_per_prim()
-        if builds:
+        # Builders compared among the structures that trace within 10x of the fastest one
+        # (an O(N)-per-ray list builds in no time and says nothing about the trade-off).
+        best = overall[ranked[0]].median if ranked else None
+        contenders = {a for a in overall if best and overall[a].median >= 0.1 * best}
+        contenders |= {"embree"} if best else set()
+        if builds and contenders:
             per = {}
             for (a, _), v in builds.items():
-                if a != "linear":  # builds no structure
+                if a in contenders:
                     per.setdefault(a, []).append(v)
             g = {a: geomean(v) for a, v in per.items()}
             g = {a: v for a, v in g.items() if v}
-            if g:
+            if len(g) > 1:
                 fast = min(g, key=lambda a: g[a])
-                out.append("%s builds fastest: %s ns per primitive (geometric mean over "
-                           "scenes; linear, which builds no structure, left out); the slowest "
-                           "builder, %s, needs %s ns." %
-                           (fast, fmt(g[fast]), max(g, key=lambda a: g[a]),
-                            fmt(max(g.values()))))
+                slow = max(g, key=lambda a: g[a])
+                out.append("Of the structures that trace within 10x of the fastest, %s builds "
+                           "fastest: %s ns per primitive (geometric mean over scenes); %s is "
+                           "the slowest at %s ns." % (fast, fmt(g[fast]), slow, fmt(g[slow])))
         all_cells = [r for r in self.cells.values() if r is not None]
         with_ci = [r for r in all_cells if r.low is not None]
         if all_cells and not with_ci:
