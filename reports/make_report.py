@@ -110,7 +110,8 @@ class Report:
                 % os.path.basename(self.data.root) if src is None else
                 "the result directory %s (relative to this folder)" % src))
         if self.data.skipped:
-            d.para("Stages left out of this run (their sections are omitted): " + "; ".join(
+            d.para("Stages left out of this run (their sections are omitted, unless an "
+                   "earlier run in this folder measured them): " + "; ".join(
                 "%s (%s)" % (k, v) for k, v in sorted(self.data.skipped.items())) + ".")
         self.summary = report_summary.section(d, self.data, self.plot_path, self.out)
         for f in self.data.bench:
