@@ -113,7 +113,18 @@ class Report:
             d.para("Stages left out of this run (their sections are omitted, unless an "
                    "earlier run in this folder measured them): " + "; ".join(
                 "%s (%s)" % (k, v) for k, v in sorted(self.data.skipped.items())) + ".")
-        self.summary = report_summary.section(d, self.data, self.plot_path, self.out)
+        notes = []
+        for f in self.data.bench:
+            for sc in f.scenes:
+                name = sc.get("name", "")
+                if f.status(name, "embree")[0] == "ok":
+                    n = self.isa_note(f, name)
+                    if n not in notes:
+                        notes.append(n)
+        isa = (notes[0] if len(notes) == 1 else
+               "The Embree reference differs between files; each scene's throughput section "
+               "says which it uses." if notes else "")
+        self.summary = report_summary.section(d, self.data, self.plot_path, self.out, isa)
         for f in self.data.bench:
             for s in f.scenes:
                 self.scene_section(f, s.get("name", ""))

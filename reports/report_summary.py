@@ -279,7 +279,7 @@ class Summary:
             fh.write("\n".join(lines) + "\n")
 
 
-def section(doc, data, plot_path, out_dir):
+def section(doc, data, plot_path, out_dir, isa_note=""):
     """Append the summary and write OUTDIR/summary.csv and OUTDIR/summary.tex."""
     s = Summary(data)
     s.write_csv(os.path.join(out_dir, "summary.csv"))
@@ -298,7 +298,9 @@ def section(doc, data, plot_path, out_dir):
                  "repetitions the cell is the geometric mean of the plain ratios, with no "
                  "interval. Green: faster than Embree, red: slower (saturating at 4x). The same "
                  "matrix is in summary.tex (LaTeX, booktabs); every measured pair and class is "
-                 "in summary.csv." % (len(scenes_of(data)), WIDE_MARK, round(WIDE * 100)))
+                 "in summary.csv. %s" % (len(scenes_of(data)), WIDE_MARK, round(WIDE * 100),
+                                          isa_note.replace("'vs Embree' uses", "The ratios use",
+                                                           1)))
         doc.table("summary", s.matrix_header(), s.matrix_rows(), colours=s.colours())
         if s.fastest:
             doc.table("fastest", ["Scene", "Fastest own structure", "x Embree"],

@@ -761,6 +761,10 @@ class Checks:
                 if isa == raw["accelbench"]["config"]["same_isa"]:
                     assert ("runs at ISA %s on this CPU" % isa) in text, text
                     assert "the native ratio is the same-ISA ratio" in text, text
+        # The summary says which Embree its ratios use (here the files differ: bench-reps
+        # records its same-ISA setting, the older files do not).
+        summary = self.md.split("## Summary")[1].split("\n## ")[0]
+        assert "Embree reference differs between files" in summary, summary[:2000]
 
     def test_same_isa_reference_is_named(self):
         # A file with a forced-ISA Embree (as bench writes it on an AVX-512 CPU): its ratios
@@ -789,6 +793,8 @@ class Checks:
         assert row["primary closest hit vs Embree isa=avx2"].startswith(
             "%s [%s, %s]" % (fmt(e["median"]), fmt(e["ci95"][0]), fmt(e["ci95"][1]))), row
         assert "native Embree (ISA avx512" in md and "uses embree:isa=avx2 (ISA avx2)" in md
+        summary = md.split("## Summary")[1].split("\n## ")[0]
+        assert "The ratios use native Embree (ISA avx512" in summary, summary[:2000]
 
     def json_ratio(self, raw, kind, scene, accel, rays):
         """(median, ci95 or None, per_round or None) of accel / native Embree from the JSON."""
