@@ -23,8 +23,7 @@ sys.dont_write_bytecode = True  # keep the source tree free of __pycache__
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from report_data import (NOT_MEASURED, WIDE, WIDE_MARK, ResultDir, fit_power_law, fmt,  # noqa: E402
-                         fmt_ratio, geomean, median_interval, scene_family,
-                         stage_skipped)
+                         fmt_ratio, median_interval, scene_family, stage_skipped)
 from report_doc import Document  # noqa: E402
 
 import numpy as np  # noqa: E402

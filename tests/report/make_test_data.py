@@ -9,7 +9,8 @@ scenes (so their format is the real one); the heatmaps and the extra section are
 Embree as the pre-check reference, so exact accelerators fail the pre-check there: that is
 the real program's way of producing a failed pair; a third (bench-reps.json) is timed with
 --repetitions 5, so it has Google Benchmark's aggregates and accelbench.ratios with intervals.
-Needs accelbench built with at least linear, bvh, bvh-wide and embree. Keep the directory well under 300 KB.
+Needs accelbench built with at least linear, bvh, bvh-wide and embree. Keep the directory well
+under 300 KB (bench-reps.json is written without indentation for that).
 """
 
 import argparse
@@ -65,6 +66,11 @@ def main():
     # With repetitions: Google Benchmark's aggregates and accelbench.ratios (median, ci95).
     run([exe, "bench", "spd:gears:1", "--accels", "bvh,bvh-wide,embree", "--repetitions", "5"]
         + quick + ["--out", "results/bench-reps.json"], out)
+    reps = os.path.join(out, "results", "bench-reps.json")
+    with open(reps) as f:
+        compact = json.load(f)
+    with open(reps, "w") as f:
+        json.dump(compact, f, separators=(",", ":"))
     # Scaling: SPD tetra at three sizes, and random soups (OBJ files named soup-N, so their
     # scene names match those of the soup:N generator).
     run([exe, "bench", "spd:tetra:1", "spd:tetra:2", "spd:tetra:3", "--accels", "linear,bvh"]
