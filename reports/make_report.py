@@ -154,8 +154,9 @@ class Report:
 
     @staticmethod
     def ratio_legend(f):
-        if f.ratios:
-            reps = sorted({e.get("repetitions") for e in f.ratios if e.get("repetitions")})
+        if any(isinstance(e.get("ci95"), list) for e in f.ratios or []):
+            reps = sorted({e.get("repetitions") for e in f.ratios
+                           if e.get("repetitions") and isinstance(e.get("ci95"), list)})
             levels = sorted({e.get("ci_level") for e in f.ratios if e.get("ci_level")})
             return ("'vs Embree' is the median of the paired per-round ratios (this "
                     "accelerator's Mrays/s over Embree's, timed next to each other in each of "

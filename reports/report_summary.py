@@ -177,16 +177,16 @@ class Summary:
         if builds and contenders:
             per = {}
             for (a, _), v in builds.items():
-                if a in contenders:
+                if a in contenders and a != "linear":  # linear builds no structure
                     per.setdefault(a, []).append(v)
             g = {a: geomean(v) for a, v in per.items()}
             g = {a: v for a, v in g.items() if v}
             if len(g) > 1:
                 fast = min(g, key=lambda a: g[a])
                 slow = max(g, key=lambda a: g[a])
-                out.append("Of the structures that trace within 10x of the fastest, %s builds "
-                           "fastest: %s ns per primitive (geometric mean over scenes); %s is "
-                           "the slowest at %s ns." % (fast, fmt(g[fast]), slow, fmt(g[slow])))
+                out.append("Of the structures that trace within 10x of the fastest (linear, "
+                           "which builds nothing, left out), %s builds fastest: %s ns per "
+                           "primitive (geometric mean over scenes); %s is the slowest at %s ns." % (fast, fmt(g[fast]), slow, fmt(g[slow])))
         all_cells = [r for r in self.cells.values() if r is not None]
         with_ci = [r for r in all_cells if r.low is not None]
         if all_cells and not with_ci:

@@ -137,7 +137,10 @@ def check_ratio_cell(cell, raw, kind, scene, accel, rays, where):
     if accel == "embree":
         assert cell == "1", "%s: Embree against itself reads %r" % (where, cell)
         return
-    if raw["accelbench"].get("ratios") is None:
+    if e is not None and not e.get("ci95"):  # one round: the plain ratio, no interval
+        same_number(cell, e["median"], where)
+        return
+    if not raw["accelbench"].get("ratios"):
         v = mean_or_value(raw, "%s/%s/%s/%s" % (kind, scene, accel, rays), "Mrays_per_s")
         v /= mean_or_value(raw, "%s/%s/embree/%s" % (kind, scene, rays), "Mrays_per_s")
         same_number(cell, v, where)
@@ -733,9 +736,15 @@ class Checks:
             text = open(path, encoding="utf-8").read()
             for absolute in (self.work, self.data, ROOT):
                 assert absolute not in text, "%s names %s" % (path, absolute)
-        # The test data lies far from the output folder: named by its folder name only.
-        assert "Generated from a result directory named 'data' outside this folder" in \
-            self.md, self.md[:400]
+        # Data far from the output folder (nothing in common below /) is named by its folder
+        # name only; otherwise by its path relative to the output folder.
+        if os.path.commonpath([self.data, self.out]) == os.sep:
+            want = "a result directory named '%s' outside this folder" % \
+                os.path.basename(self.data)
+        else:
+            want = "the result directory %s (relative to this folder)" % os.path.relpath(
+                self.data, self.out)
+        assert "Generated from " + want in self.md, self.md[:400]
         sub = os.path.join(self.work, "inside")
         shutil.copytree(self.data, os.path.join(sub, "data"))
         run_report(os.path.join(sub, "data"), os.path.join(sub, "out"))
@@ -753,7 +762,7 @@ class Checks:
             name = os.path.basename(path)
             i = next(k for k, p in enumerate(paras) if ("From results/%s;" % name) in p)
             text = next(p for p in paras[i:] if p.startswith("Rays per second"))
-            if raw["accelbench"].get("ratios") is None:
+            if not any(e.get("ci95") for e in raw["accelbench"].get("ratios") or []):
                 assert "No interval was measured" in text, text
             else:
                 assert "interval" in text and "'wide'" in text and "10 %" in text, text
@@ -761,10 +770,10 @@ class Checks:
                 if isa == raw["accelbench"]["config"]["same_isa"]:
                     assert ("runs at ISA %s on this CPU" % isa) in text, text
                     assert "the native ratio is the same-ISA ratio" in text, text
-        # The summary says which Embree its ratios use (here the files differ: bench-reps
-        # records its same-ISA setting, the older files do not).
+        # The summary says which Embree its ratios use (or that the files differ).
         summary = self.md.split("## Summary")[1].split("\n## ")[0]
-        assert "Embree reference differs between files" in summary, summary[:2000]
+        assert "The ratios use native Embree" in summary or \
+            "Embree reference differs between files" in summary, summary[:2000]
 
     def test_same_isa_reference_is_named(self):
         # A file with a forced-ISA Embree (as bench writes it on an AVX-512 CPU): its ratios
@@ -874,7 +883,7 @@ class Checks:
                 vals = cells.get((r[0], col))
                 assert vals, (r[0], col, cell)
                 g = lambda xs: math.exp(sum(math.log(x) for x in xs) / len(xs))
-                if all(v[2] for v in vals):
+                if all(v[2] and len(v[2]) == 5 for v in vals):
                     per = sorted(g([v[2][k] for v in vals]) for k in range(5))
                     want = "%s [%s, %s]" % (fmt(per[2]), fmt(per[0]), fmt(per[4]))
                     assert cell.startswith(want), (r[0], col, cell, want)
