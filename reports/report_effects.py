@@ -17,7 +17,7 @@ Every table cell is a JSON value passed through fmt(); nothing is recomputed her
 import json
 import os
 
-from report_data import NOT_MEASURED, fmt
+from report_data import NOT_MEASURED, fmt, stage_skipped
 
 import report_plots as plots
 
@@ -58,6 +58,25 @@ def add_section(doc, data, plot_path):
     mot = data.get("motion") if isinstance(data.get("motion"), dict) else {}
 
     doc.heading(2, "Cost of each effect")
+    if data.get("scenes"):
+        doc.para("Measured on the report's own scenes only: " + "; ".join(
+            "%s (effects: %s%s%s)" % (s.get("scene"),
+                                      ", ".join(s.get("effects") or []) or "none",
+                                      "" if s.get("distributed") else "; none distributed",
+                                      ", moving" if s.get("moving") else "")
+            for s in data["scenes"] if isinstance(s, dict)) + ".")
+    if not eff and data.get("skipped_effects"):
+        doc.para(NOT_MEASURED + ": " + str(data["skipped_effects"]) + ".")
+    else:
+        effect_part(doc, eff, plot_path)
+    doc.heading(2, "Motion blur per accelerator")
+    if not mot and data.get("skipped_motion"):
+        doc.para(NOT_MEASURED + ": " + str(data["skipped_motion"]) + ".")
+    else:
+        motion_part(doc, mot, plot_path)
+
+
+def effect_part(doc, eff, plot_path):
     doc.para("Each scene rendered by %s with %s thread(s) at %sx%s (fastest of %s renders each, on "
              "and off interleaved) with "
              "every effect it calls for ('on') and with one effect forced off ('off', the "
@@ -81,11 +100,14 @@ def add_section(doc, data, plot_path):
                            "on / off", reference=1.0, logy=True,
                            missing_label=lambda a, i: NOT_MEASURED)
         doc.image(rel, "Ray and time ratio of each effect, effect on over forced off "
-                       "(dashed line = no cost)")
+                       "(dashed line = no cost). Where the time ratio stays below the ray "
+                       "ratio, the extra rays are cheaper than the average ray (often "
+                       "coherent shadow rays); above it, they are costlier.")
     else:
         doc.para(NOT_MEASURED + ": no effect rows.")
 
-    doc.heading(2, "Motion blur per accelerator")
+
+def motion_part(doc, mot, plot_path):
     sc = mot.get("scene") if isinstance(mot.get("scene"), dict) else {}
     doc.para("Scene: %s; %s primitives. Each accelerator is built over the static scene and "
              "over the moving variants (same primitives, bounds over the whole shutter) and "
@@ -121,7 +143,8 @@ def add_section(doc, data, plot_path):
                                groups, series, "rays/s moving / rays/s static", reference=1.0,
                                logy=True, missing_label=lambda a, i: NOT_MEASURED)
             doc.image(rel, "Throughput of the moving variants relative to the static scene "
-                           "per accelerator (dashed line = static)")
+                           "per accelerator (dashed line = static): how much each structure "
+                           "loses to the bound inflation of moving primitives.")
     else:
         doc.para(NOT_MEASURED + ": no motion-blur rows.")
     uns = mot.get("unsupported") or []
@@ -140,4 +163,6 @@ def section(doc, data, plot_path):
                 eff = json.load(f)
         except (OSError, ValueError) as e:
             data.problems.append("%s (%s)" % (p, e))
+    if eff is None and stage_skipped(data, 'effect and motion-blur costs'):
+        return
     add_section(doc, eff, plot_path)
