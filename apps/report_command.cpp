@@ -198,7 +198,10 @@ Runner add_report_command(CLI::App& app) {
             for (const char* sub : {"results", "images", "heatmaps"}) fs::remove_all(dir / sub);
         // Resuming reuses files by name: only from a run of the same kind (a --quick run's
         // bunny is not the full report's bunny).
-        const json kind = {{"quick", a->quick}, {"accels", a->accels}};
+        // The rounds are part of the kind: a folder timed with one round must not be resumed
+        // into a report that claims five (a record without the key is from one-round versions).
+        const json kind = {
+            {"quick", a->quick}, {"accels", a->accels}, {"repetitions", a->repetitions}};
         const fs::path kind_file = dir / "results" / "report-run.json";
         if (!fs::exists(kind_file) && fs::is_directory(dir / "results") &&
             !fs::is_empty(dir / "results")) {
@@ -218,6 +221,7 @@ Runner add_report_command(CLI::App& app) {
                 have = json::parse(in);
             } catch (const std::exception&) {
             }
+            if (have.is_object() && !have.contains("repetitions")) have["repetitions"] = 1;
             if (have != kind)
                 throw UsageError(dir.string() + " holds results of another kind of report run (" +
                                  have.dump() + ", this one is " + kind.dump() +

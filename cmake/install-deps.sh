@@ -11,6 +11,7 @@ packages=(
   libbenchmark-dev libbenchmark-tools catch2 nlohmann-json3-dev libcli11-dev zlib1g-dev
   python3 python3-matplotlib python3-numpy python3-scipy    # the report; scipy: compare.py U test
   slurm-wlm munge                                           # tests/slurm: a local Slurm cluster
+  chromium                                                  # tests: the report page, headless
 )
 
 missing=()

@@ -178,6 +178,15 @@ def main():
         check(r.returncode != 0 and "another kind of report run" in r.stderr,
               "report refuses to resume from a --quick run's results (rc %d, %s)" %
               (r.returncode, r.stderr.strip()[-200:]))
+        # ... and of the same number of rounds (a record without it is from one-round versions).
+        with open(os.path.join(rdir, "results", "report-run.json"), "w") as fh:
+            json.dump({"quick": False, "accels": "linear"}, fh)
+        r = subprocess.run([exe, "report", "--out", rdir, "--accels", "linear"],
+                           capture_output=True, text=True)
+        check(r.returncode != 0 and '"repetitions":1' in r.stderr
+              and '"repetitions":5' in r.stderr,
+              "report refuses to resume one-round results into a 5-round report (rc %d, %s)" %
+              (r.returncode, r.stderr.strip()[-200:]))
         report_stages(exe, tmp)
     print("%d passed, %d failed" % (len(PASSED), len(FAILED)))
     return 1 if FAILED else 0
