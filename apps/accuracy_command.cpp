@@ -61,6 +61,7 @@ std::vector<Knob> make_knobs(bool box_knob) {
     k.back().is_default = true;
     add({"triangle", "moller-trumbore", TriangleTest::MollerTrumbore});
     add({"triangle", "double", TriangleTest::Double});
+    add({"triangle", "exact", TriangleTest::Exact});
     add({"sphere", "stable"});
     k.back().is_default = true;
     add({"sphere", "naive", TriangleTest::Watertight, SphereTest::Naive});
@@ -94,6 +95,11 @@ std::vector<Knob> make_knobs(bool box_knob) {
     off.offset = OffsetMethod::None;
     off.epsilon = 0.0f;
     off.scaled = false;
+    add(off);
+    // No offset and no t error bound either: what the watertight test's t-bound buys (compare
+    // with "none", which keeps it) and whether the exact test needs one (docs/accuracy.md).
+    off.value = "none, exact triangle test";
+    off.triangle = TriangleTest::Exact;
     add(off);
     return k;
 }
@@ -370,6 +376,16 @@ template <class Pass> double time_per_ray(Pass&& pass, size_t rays, double min_t
 
 volatile uint64_t g_sink = 0; // keeps timed loops from being optimised away
 
+/// Whether the watertight kernel computes triangle `prim`'s hit on `ray` but declines it because
+/// t does not exceed its error bound (a false return with a finite t; see core/intersect.h).
+bool watertight_t_bound_declines(const PrimitiveSet& prims, uint32_t prim, const Ray& ray) {
+    if (static_kind(prims.kind(prim)) != PrimKind::Triangle) return false;
+    const PreparedRay r(ray);
+    const TriangleData t = prims.triangle_at(prim, ray.time);
+    KernelHit k{std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f};
+    return !intersect_triangle_watertight(r, t.v0, t.v1, t.v2, k) && std::isfinite(k.t);
+}
+
 /// The errors of one knob value on one workload with one accelerator.
 json measure_errors(Workload& w, const Instances& inst, const Knob& k,
                     const std::vector<Hit>& reference_hits, uint64_t seed) {
@@ -382,6 +398,11 @@ json measure_errors(Workload& w, const Instances& inst, const Knob& k,
     row["wrong_answers"] = nullptr;
     row["thin_gap_skips"] = nullptr;
     row["t_error"] = nullptr;
+    // Exact test only: rays (secondary and timed) whose exact closest hit the watertight test
+    // declines by its t error bound: the true hits the t-bound costs.
+    row["t_bound_declined"] = nullptr;
+    const bool exact_test = k.triangle == TriangleTest::Exact;
+    Count declined;
     if (!w.leak_rays.empty()) {
         Count leaks;
         for (const Ray& r0 : w.leak_rays) {
@@ -400,7 +421,9 @@ json measure_errors(Workload& w, const Instances& inst, const Knob& k,
         SampleRng rng(seed, i, 0, 21);
         Ray s = spawn(prims, r, h, w.shells, policy, rng);
         Hit h2;
+        const Ray s0 = s;
         const bool hit2 = accel.intersect(s, h2, nullptr);
+        if (exact_test) declined.add(hit2 && watertight_t_bound_declines(prims, h2.prim, s0));
         if (w.shells) {
             self.add(hit2 && h2.prim < w.inner_count);
             skips.add(!hit2);
@@ -420,6 +443,8 @@ json measure_errors(Workload& w, const Instances& inst, const Knob& k,
             Ray r = w.edge_rays[i];
             Hit h;
             const bool hit = tri.intersect(r, h, nullptr);
+            if (exact_test)
+                declined.add(hit && watertight_t_bound_declines(tp, h.prim, w.edge_rays[i]));
             const auto& exact = w.exact_hits[i];
             bool bad = false;
             if (!hit) {
@@ -458,6 +483,9 @@ json measure_errors(Workload& w, const Instances& inst, const Knob& k,
             Ray r = w.timed_rays[i];
             Hit h;
             accel.intersect(r, h, nullptr);
+            if (exact_test)
+                declined.add(h.valid() &&
+                             watertight_t_bound_declines(prims, h.prim, w.timed_rays[i]));
             const Hit& ref = reference_hits[i];
             if (!h.valid() || !ref.valid()) continue;
             if (h.prim != ref.prim) {
@@ -472,6 +500,7 @@ json measure_errors(Workload& w, const Instances& inst, const Knob& k,
         }
         row["t_error"] = te.to_json();
     }
+    if (exact_test) row["t_bound_declined"] = declined.to_json();
     apply(prims, Knob{});
     if (w.triangles) apply(w.triangles->prims, Knob{});
     return row;
@@ -706,8 +735,8 @@ json run_accuracy(const AccuracyArgs& args, std::ostream& log) {
         for (const json& r : rows) {
             if (r["accel"] != accel || r["knob"] != knob || r["value"] != value) continue;
             is_default = r["default"].get<bool>();
-            for (const char* key :
-                 {"leaks", "wrong_answers", "self_intersections", "thin_gap_skips"}) {
+            for (const char* key : {"leaks", "wrong_answers", "self_intersections",
+                                    "thin_gap_skips", "t_bound_declined"}) {
                 if (r[key].is_null()) continue;
                 Count& c = counts[key];
                 c.rays += r[key]["rays"].get<uint64_t>();
@@ -731,7 +760,8 @@ json run_accuracy(const AccuracyArgs& args, std::ostream& log) {
             }
         }
         s["default"] = is_default;
-        for (const char* key : {"leaks", "wrong_answers", "self_intersections", "thin_gap_skips"})
+        for (const char* key : {"leaks", "wrong_answers", "self_intersections", "thin_gap_skips",
+                                "t_bound_declined"})
             s[key] = counts.count(key) ? counts[key].to_json() : json(nullptr);
         s["t_error"] = te.compared ? te.to_json() : json(nullptr);
         s["throughput_ratio"] = n_ratio ? json(std::exp(log_ratio / n_ratio)) : json(nullptr);
@@ -803,10 +833,10 @@ Runner add_accuracy_command(CLI::App& app) {
     cmd->add_option("--json", a->json_out, "Write the result here (keys: docs/accuracy.md)");
     cmd->footer(
         "Knobs (one changed at a time, the others at their defaults, marked *): triangle test "
-        "(watertight*, moller-trumbore, double), sphere test (stable*, naive), box test "
+        "(watertight*, moller-trumbore, double, exact), sphere test (stable*, naive), box test "
         "(conservative*, plain; only for accelerators with a 'box' parameter), secondary-ray "
         "origin (error-bound*, waechter-binder, epsilon 1e-6/1e-4/1e-2 absolute and times the "
-        "scene diagonal, none). Baselines (Embree, CGAL) use their own kernels: one row each.\n"
+        "scene diagonal, none, and none with the exact triangle test). Baselines (Embree, CGAL) use their own kernels: one row each.\n"
         "Errors: leaks (rays from inside, and from far outside, of closed sphere meshes at 0, "
         "1e4, 1e5, 1e6 from the origin that miss), wrong answers on the edges ray class against "
         "CGAL's exact predicates, self-intersections (spawned rays hitting their own surface), "

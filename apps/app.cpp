@@ -44,8 +44,25 @@ AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSe
         throw UsageError("accelerator '" + inst.entry->name + "' does not support " + names +
                          ", which this scene contains");
     }
-    inst.accel->build(prims);
+    inst.build(prims);
     return inst;
+}
+
+void add_triangle_test_option(CLI::App* cmd, std::string& value) {
+    cmd->add_option("--triangle-test", value,
+                    "Ray-triangle test of every accelerator: watertight (default; Woop et al. "
+                    "2013), moller-trumbore, double (Moller-Trumbore in double), exact (exact "
+                    "decisions, t/u/v rounded once; docs/accuracy.md). A spec's own triangle=NAME "
+                    "wins for that accelerator")
+        ->check(CLI::IsMember({"watertight", "moller-trumbore", "double", "exact"}));
+}
+
+TriangleTest triangle_test_option(const std::string& value) {
+    TriangleTest t = TriangleTest::Watertight;
+    if (!value.empty() && !parse_triangle_test(value, t))
+        throw UsageError("--triangle-test " + value +
+                         ": expected watertight, moller-trumbore, double or exact");
+    return t;
 }
 
 std::string source_file(const std::string& rel) {

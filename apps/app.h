@@ -25,6 +25,12 @@ std::string default_accel();
 /// capability the scene needs.
 AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSet& prims);
 
+/// Add `--triangle-test watertight|moller-trumbore|double|exact` to `cmd`, stored in `value`
+/// (left empty when not given: the scene keeps the default, watertight).
+void add_triangle_test_option(CLI::App* cmd, std::string& value);
+/// The triangle test a --triangle-test value names (empty: watertight, the default).
+TriangleTest triangle_test_option(const std::string& value);
+
 /// Capabilities a primitive set needs.
 uint32_t required_capabilities(const PrimitiveSet& prims);
 

@@ -153,7 +153,7 @@ Runner add_info_command(CLI::App& app) {
 namespace {
 
 struct RenderArgs {
-    std::string scene, accel, size, out, stats, filter;
+    std::string scene, accel, size, out, stats, filter, triangle_test;
     std::vector<std::string> disable;
     int spp = 0, threads = 0, max_depth = -1;
     bool quiet = false;
@@ -197,6 +197,7 @@ Runner add_render_command(CLI::App& app) {
                     "glossy, refraction, translucency, antialiasing, depth-of-field, "
                     "motion-blur");
     cmd->add_flag("--quiet", a->quiet, "No progress bar");
+    add_triangle_test_option(cmd, a->triangle_test);
     return [a] {
         const std::string spec = a->accel.empty() ? default_accel() : a->accel;
         Registry::instance().create(spec); // a bad spec is reported before any loading
@@ -215,6 +216,7 @@ Runner add_render_command(CLI::App& app) {
         }
         Scene scene = load_scene(a->scene);
         print_warnings(scene);
+        scene.prims.set_triangle_test(triangle_test_option(a->triangle_test));
         if (!a->size.empty()) parse_size(a->size, opt.width, opt.height);
         opt.spp = a->spp;
         opt.threads = a->threads;
@@ -244,6 +246,7 @@ Runner add_render_command(CLI::App& app) {
             j["spp"] = r.spp;
             j["disabled_effects"] = a->disable;
             j["accel"] = inst.spec;
+            j["triangle_test"] = triangle_test_name(inst.effective_triangle_test(scene.prims));
             j["seconds"] = r.seconds;
             j["build_seconds"] = info.build_seconds;
             j["traversal"] = {{"traversal_steps", r.stats.traversal_steps},
@@ -266,6 +269,7 @@ Runner add_trace_command(CLI::App& app) {
     auto rays_arg = std::make_shared<std::string>();
     auto accel_arg = std::make_shared<std::string>();
     auto out_arg = std::make_shared<std::string>();
+    auto triangle_arg = std::make_shared<std::string>();
     cmd->add_option("SCENE", *scene_arg, "Scene file or generator spec")->required();
     cmd->add_option("--rays", *rays_arg,
                     "Ray file: 'ox oy oz dx dy dz tmin tmax [time]' per line, # comments")
@@ -273,13 +277,15 @@ Runner add_trace_command(CLI::App& app) {
     cmd->add_option("--accel", *accel_arg, "Accelerator spec (default: bvh)");
     cmd->add_option("--out", *out_arg,
                     "Hit file: 'miss' or 'hit PRIM T U V' per ray (default: stdout)");
+    add_triangle_test_option(cmd, *triangle_arg);
     cmd->footer("Primitive indices are positions in the scene's primitive list (infinite planes "
                 "are not part of it and are not traced here).");
     return [=] {
         const std::string spec = accel_arg->empty() ? default_accel() : *accel_arg;
         Registry::instance().create(spec); // a bad spec is reported before any loading
-        const Scene scene = load_scene(*scene_arg);
+        Scene scene = load_scene(*scene_arg);
         print_warnings(scene);
+        scene.prims.set_triangle_test(triangle_test_option(*triangle_arg));
         const std::vector<Ray> rays = read_ray_file(*rays_arg);
         const AcceleratorInstance inst = build_accelerator(spec, scene.prims);
         std::ofstream file;

@@ -80,6 +80,7 @@ Runner add_bench_command(CLI::App& app) {
     cmd->add_option("--reference", cfg->reference, "Reference of the pre-check")
         ->capture_default_str();
     cmd->add_option("--out", *out, "Google Benchmark JSON output")->capture_default_str();
+    add_triangle_test_option(cmd, cfg->triangle_test);
     cmd->add_option("--shard", *shard,
                     "Run only shard K of N (K/N, 1 <= K <= N): scene i of the list goes to "
                     "shard (i mod N) + 1, with all its accelerators; combine the shards' "

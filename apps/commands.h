@@ -29,6 +29,7 @@ struct CrosscheckArgs {
     int threads = 0;
     bool shuffle = false;
     size_t show = 5;
+    std::string triangle_test; ///< --triangle-test (empty: watertight)
 };
 
 /// Run the cross-check, print the tables to `log`, and return the JSON result ("failed": bool).

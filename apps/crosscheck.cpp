@@ -142,6 +142,7 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
     const std::vector<std::string> specs = Registry::instance().expand(args.accels);
     if (args.reference != "auto") Registry::instance().create(args.reference); // validate early
     linear_ray_cap(args.max_linear_rays, 1);                                   // likewise
+    const TriangleTest scene_test = triangle_test_option(args.triangle_test);
     json out;
     out["provenance"] = provenance();
     out["reference"] = args.reference;
@@ -150,6 +151,7 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
     out["count"] = args.count;
     out["threads"] = args.threads;
     out["shuffle"] = args.shuffle;
+    out["triangle_test"] = triangle_test_name(scene_test);
     out["scenes"] = json::array();
     bool failed = false;
     size_t total_rays = 0, total_traces = 0;
@@ -158,7 +160,8 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
     arena.execute([&] {
         for (const std::string& scene_arg : args.scenes) {
             Clock::time_point t0 = Clock::now();
-            const Scene scene = load_scene(scene_arg);
+            Scene scene = load_scene(scene_arg);
+            scene.prims.set_triangle_test(scene_test);
             const double load_s = seconds_since(t0);
             for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
             const size_t cap = linear_ray_cap(args.max_linear_rays, scene.prims.size());
@@ -171,6 +174,7 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
             const AcceleratorInstance ref = build_accelerator(ref_arg, scene.prims);
             const double ref_build_s = seconds_since(t0);
             const bool ref_is_linear = ref.entry->name == "linear";
+            const TriangleTest ref_test = ref.effective_triangle_test(scene.prims);
             t0 = Clock::now();
             const std::vector<RaySet> sets =
                 make_ray_sets(scene, *ref.accel, classes, args.count, args.seed);
@@ -313,7 +317,10 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
             auto check = [&](const AcceleratorInstance& inst, size_t limit, double build_s,
                              const std::string& role) {
                 const std::string name = inst.entry->name;
-                const bool exact = inst.accel->exact();
+                // Bit for bit only with the reference's triangle test (e.g. against
+                // --reference linear:triangle=exact, the float tests are held to tolerance).
+                const bool exact =
+                    inst.accel->exact() && inst.effective_triangle_test(scene.prims) == ref_test;
                 const bool is_reference = inst.spec == ref.spec;
                 double trace_total = 0.0;
                 size_t traced = 0;
@@ -349,7 +356,11 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
             std::string checked_linear_spec;
             if (!ref_is_linear) {
                 t0 = Clock::now();
-                const AcceleratorInstance lin = build_accelerator("linear", scene.prims);
+                const AcceleratorInstance lin = build_accelerator(
+                    ref.has_triangle_test
+                        ? std::string("linear:triangle=") + triangle_test_name(ref.triangle_test)
+                        : std::string("linear"),
+                    scene.prims);
                 check(lin, cap, seconds_since(t0), "reference check");
                 checked_linear_spec = lin.spec;
             }
@@ -374,7 +385,7 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
                     continue;
                 }
                 t0 = Clock::now();
-                inst.accel->build(scene.prims);
+                inst.build(scene.prims);
                 const double build_s = seconds_since(t0);
                 check(inst, linear_cost(name) ? cap : std::numeric_limits<size_t>::max(), build_s,
                       "");
@@ -419,7 +430,9 @@ Runner add_crosscheck_command(CLI::App& app) {
     cmd->add_option("--seed", a->seed, "Seed of the ray generators")->capture_default_str();
     cmd->add_option("--threads", a->threads, "Threads (default: all)")->check(CLI::Range(1, 1024));
     cmd->add_option("--reference", a->reference,
-                    "Reference every accelerator is compared with (ours bit for bit). auto: "
+                    "Reference every accelerator is compared with (ours bit for bit when it runs "
+                    "the same triangle test, else with the baselines' tolerance; e.g. "
+                    "linear:triangle=exact checks them against exact hit decisions). auto: "
                     "linear when --count is within the O(N) cap, else bvh, which is then "
                     "itself checked bit for bit against linear on the capped sample "
                     "(docs/crosscheck.md says what that proves)")
@@ -436,6 +449,7 @@ Runner add_crosscheck_command(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--show", a->show, "Failing rays printed per accelerator and class")
         ->capture_default_str();
+    add_triangle_test_option(cmd, a->triangle_test);
     cmd->footer("Every accelerator is built once per scene and traces its rays in parallel "
                 "(records do not depend on --threads or --shuffle). Rows of a capped O(N) "
                 "accelerator say 'first N of M'; the table and the JSON give each scene's "

@@ -448,6 +448,8 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                       {"work_budget", cfg.work_budget},
                       {"min_capped_rays", kMinCappedRays},
                       {"test_weight", kTestWeight}};
+    meta["config"]["triangle_test"] =
+        triangle_test_name(app::triangle_test_option(cfg.triangle_test));
     if (!cfg.heatmap_dir.empty())
         meta["config"]["heatmaps"] = {{"size", cfg.heatmap_size}, {"budget", cfg.heatmap_budget}};
     const auto matrix_start = std::chrono::steady_clock::now();
@@ -485,6 +487,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
 
     for (const std::string& arg : run_scenes) {
         auto scene = std::make_unique<Scene>(load_scene(arg));
+        scene->prims.set_triangle_test(app::triangle_test_option(cfg.triangle_test));
         for (const auto& w : scene->warnings) std::cerr << "accelbench: warning: " << w << "\n";
         const std::string sname = bench_scene_name(arg);
         // Rays are generated with the reference (shadow rays need the primary hits).
@@ -555,7 +558,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
             AcceleratorInstance inst = Registry::instance().create(spec);
             pair->spec = inst.spec;
             const double cpu0 = process_cpu_seconds();
-            inst.accel->build(scene->prims);
+            inst.build(scene->prims);
             pair->build_wall = seconds_since(setup_start);
             jp["build_cpu_seconds"] = process_cpu_seconds() - cpu0; // less load-dependent
             pair->info = inst.accel->info();

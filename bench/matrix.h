@@ -32,6 +32,8 @@ struct BenchConfig {
     /// (empty: off). avx2 is the widest ISA bvh-wide uses.
     std::string same_isa = "avx2";
     std::string reference = "linear";
+    /// --triangle-test of every scene's primitives (empty: watertight, the default).
+    std::string triangle_test;
     bool progress = true;
     size_t shard_index = 0; ///< 1-based shard to run (0: the whole matrix)
     size_t shard_count = 0; ///< number of shards the matrix is split into (0: unsharded)

@@ -1,5 +1,6 @@
 add_library(accelbench_core STATIC
   primitive_set.cpp
+  exact.cpp
   scene.cpp
   image.cpp
   rayfile.cpp)

@@ -4,6 +4,7 @@
 /// Every accelerator reaches these through PrimitiveSet, so t, u and v come out bit-identical
 /// whichever accelerator found the hit. Compiled with -ffp-contract=off everywhere.
 #include "core/bounds.h"
+#include "core/exact.h"
 #include "core/ray.h"
 
 #include <algorithm>
@@ -20,6 +21,11 @@ struct PreparedRay {
     int kx = 0, ky = 1, kz = 2;
     float sx = 0.0f, sy = 0.0f, sz = 1.0f;
     bool valid = false;
+    /// TriangleTest::Exact only: the triangle (index, vertices at the ray's time) whose rounded
+    /// t the last exact commit wrote to ray.tmax, so that a candidate with the same rounded t is
+    /// ordered by the exact t (PrimitiveSet::commit_exact_hit). Unused by the other tests.
+    uint32_t exact_prim = kNoPrimitive;
+    Vec3f exact_tri[3];
 
     PreparedRay() = default;
     explicit PreparedRay(const Ray& r) : ray(r) {
@@ -231,6 +237,90 @@ inline bool intersect_triangle_double(const PreparedRay& r, const Vec3f& v0f, co
     out.u = float(u);
     out.v = float(v);
     return std::isfinite(out.t);
+}
+
+/// Exact ray-triangle test (TriangleTest::Exact), two-sided: the hit decision (each edge sign,
+/// t >= tmin) is exact and t, u, v are the exact values rounded once to nearest (core/exact.h
+/// for the quantities U, V, W, D, N). Points on edges and vertices count, as in the exact
+/// referee, so a ray through a shared edge or vertex of a closed mesh meets every triangle
+/// around it at the same exact t and the tie rule picks one. There is no t error bound: t is
+/// exact. The tmax side (and the order of two candidates with the same rounded t) is decided
+/// exactly by PrimitiveSet::commit_exact_hit.
+///
+/// Fast path: the same polynomials in double with a static error bound (Shewchuk-style
+/// filter); whatever it cannot certify goes to exact::triangle (expansion arithmetic).
+/// Bounds. a = v0 - o etc. are rounded once (relative error u = 2^-53); each of the six terms
+/// of U = d . (c x b) then takes at most 5 more roundings (two products, a difference, the
+/// product with d, two additions), so |U~ - U| <= gamma_7 * sum|d_i c_j b_k| <= 7.0001 u P_U,
+/// with P_U the same sum evaluated in double from |a|, |b|, |c| (at most 5 roundings per term,
+/// and the exact |c_j| <= |c~_j| / (1 - u)); eU = 8 u P_U is exact in double (a power of two
+/// times P_U; no underflow, see core/exact.h). N = a . (c x b) has one more rounded input:
+/// 8.0001 u P_N <= eN = 16 u P_N. A sign is certain when |X~| > eX. With all three signs certain
+/// and alike, D = U + V + W has |D~ - D| <= eD = (eU + eV + eW + 2u (|U~| + |V~| + |W~|)) (1 +
+/// 2^-30). For q = X / D with relative bounds rX = eX / |X~|, rD = eD / |D~| <= 2^-20, and q~ =
+/// fl(X~/D~): |q - q~| <= |q~| (rX + rD + u)(1 + 2^-19); with E = 2 |q~| (rX + rD + 2u)(1 + 2^-20),
+/// fl(q~ - E)
+/// <= q <= fl(q~ + E), so when both round to the same float, that float is q rounded to nearest
+/// (rounding is monotonic). Otherwise, or when rounded t equals tmin, exact::triangle decides.
+inline bool intersect_triangle_exact(const PreparedRay& r, const Vec3f& v0f, const Vec3f& v1f,
+                                     const Vec3f& v2f, KernelHit& out) {
+    const Vec3d o(r.ray.origin), d(r.ray.direction);
+    const Vec3d a = Vec3d(v0f) - o, b = Vec3d(v1f) - o, c = Vec3d(v2f) - o;
+    const Vec3d cb(c.y * b.z - c.z * b.y, c.z * b.x - c.x * b.z, c.x * b.y - c.y * b.x);
+    const Vec3d ac(a.y * c.z - a.z * c.y, a.z * c.x - a.x * c.z, a.x * c.y - a.y * c.x);
+    const Vec3d ba(b.y * a.z - b.z * a.y, b.z * a.x - b.x * a.z, b.x * a.y - b.y * a.x);
+    const double U = d.x * cb.x + d.y * cb.y + d.z * cb.z;
+    const double V = d.x * ac.x + d.y * ac.y + d.z * ac.z;
+    const double W = d.x * ba.x + d.y * ba.y + d.z * ba.z;
+    const Vec3d pa = glm::abs(a), pb = glm::abs(b), pc = glm::abs(c), pd = glm::abs(d);
+    const Vec3d pcb(pc.y * pb.z + pc.z * pb.y, pc.z * pb.x + pc.x * pb.z,
+                    pc.x * pb.y + pc.y * pb.x);
+    const Vec3d pac(pa.y * pc.z + pa.z * pc.y, pa.z * pc.x + pa.x * pc.z,
+                    pa.x * pc.y + pa.y * pc.x);
+    const Vec3d pba(pb.y * pa.z + pb.z * pa.y, pb.z * pa.x + pb.x * pa.z,
+                    pb.x * pa.y + pb.y * pa.x);
+    constexpr double u8 = 0x1p-50, u16 = 0x1p-49, unit = 0x1p-53;
+    const double eu = u8 * (pd.x * pcb.x + pd.y * pcb.y + pd.z * pcb.z);
+    const double ev = u8 * (pd.x * pac.x + pd.y * pac.y + pd.z * pac.z);
+    const double ew = u8 * (pd.x * pba.x + pd.y * pba.y + pd.z * pba.z);
+    const bool pos = U > eu || V > ev || W > ew;
+    const bool neg = U < -eu || V < -ev || W < -ew;
+    if (pos && neg) return false; // certainly outside an edge
+    auto slow = [&] {
+        ExactTriangleHit h;
+        if (!exact::triangle(r.ray.origin, r.ray.direction, v0f, v1f, v2f, r.ray.tmin, h))
+            return false;
+        out = {h.t, h.u, h.v};
+        return true;
+    };
+    if (!(std::fabs(U) > eu && std::fabs(V) > ev && std::fabs(W) > ew)) return slow();
+    const double N = a.x * cb.x + a.y * cb.y + a.z * cb.z;
+    const double en = u16 * (pa.x * pcb.x + pa.y * pcb.y + pa.z * pcb.z);
+    if (!(std::fabs(N) > en)) return slow();
+    const double D = U + V + W;
+    if ((N < 0.0) != (D < 0.0)) return false; // t certainly negative, tmin >= 0
+    const double ed = (eu + ev + ew + 2.0 * unit * (std::fabs(U) + std::fabs(V) + std::fabs(W))) *
+                      (1.0 + 0x1p-30);
+    const double rd = ed / std::fabs(D);
+    constexpr double kMaxRel = 0x1p-20;
+    // Rounded once and certified, or undecided (NaN).
+    auto certified = [&](double x, double rx) {
+        if (!(rx <= kMaxRel && rd <= kMaxRel)) return std::numeric_limits<float>::quiet_NaN();
+        const double q = x / D;
+        const double e = 2.0 * std::fabs(q) * (rx + rd + 2.0 * unit) * (1.0 + 0x1p-20);
+        const float lo = float(q - e), hi = float(q + e);
+        return lo == hi ? lo : std::numeric_limits<float>::quiet_NaN();
+    };
+    const float t = certified(N, en / std::fabs(N));
+    if (!(t > r.ray.tmin)) {
+        if (t < r.ray.tmin) return false; // rounded t below tmin: exact t below it too
+        return slow();                    // undecided, or rounded t == tmin
+    }
+    if (t == kInf) return false;
+    const float u = certified(V, ev / std::fabs(V)), v = certified(W, ew / std::fabs(W));
+    if (std::isnan(u) || std::isnan(v)) return slow();
+    out = {t, u, v};
+    return true;
 }
 
 /// Pick the nearest root of the sphere/cone quadratic inside [tmin, tmax].

@@ -20,6 +20,31 @@ const char* prim_kind_name(PrimKind kind) {
     return "?";
 }
 
+const char* triangle_test_name(TriangleTest t) {
+    switch (t) {
+    case TriangleTest::Watertight:
+        return "watertight";
+    case TriangleTest::MollerTrumbore:
+        return "moller-trumbore";
+    case TriangleTest::Double:
+        return "double";
+    case TriangleTest::Exact:
+        return "exact";
+    }
+    return "?";
+}
+
+bool parse_triangle_test(const std::string& name, TriangleTest& t) {
+    for (TriangleTest c : {TriangleTest::Watertight, TriangleTest::MollerTrumbore,
+                           TriangleTest::Double, TriangleTest::Exact}) {
+        if (name == triangle_test_name(c)) {
+            t = c;
+            return true;
+        }
+    }
+    return false;
+}
+
 namespace {
 
 Bounds3f triangle_box(const TriangleData& t) {

@@ -36,8 +36,14 @@ inline Vec3f moved(const Vec3f& p, const Vec3f& d, float s) {
     return Vec3f(p.x + s * d.x, p.y + s * d.y, p.z + s * d.z);
 }
 
-/// Triangle kernel choice (an accuracy knob; watertight is the default).
-enum class TriangleTest : uint8_t { Watertight, MollerTrumbore, Double };
+/// Triangle kernel choice (an accuracy knob; watertight is the default). Exact decides every hit
+/// exactly (intersect_triangle_exact, commit_exact_hit); the numbering of the others is fixed.
+enum class TriangleTest : uint8_t { Watertight, MollerTrumbore, Double, Exact };
+
+/// Spec/CLI name of a triangle test ("watertight", "moller-trumbore", "double", "exact").
+const char* triangle_test_name(TriangleTest t);
+/// Parse a name of triangle_test_name(); false (t unchanged) for anything else.
+bool parse_triangle_test(const std::string& name, TriangleTest& t);
 /// Sphere kernel choice (an accuracy knob; stable is the default).
 enum class SphereTest : uint8_t { Stable, Naive };
 
@@ -146,11 +152,15 @@ public:
     /// Test primitive i against r over [r.ray.tmin, r.ray.tmax]. If it is hit and wins by the
     /// tie rule against `hit`, update `hit`, shrink r.ray.tmax to the new t and return true.
     bool intersect(uint32_t i, PreparedRay& r, Hit& hit) const {
+        if (m_triangle_test == TriangleTest::Exact && static_kind(m_kind[i]) == PrimKind::Triangle)
+            return intersect_triangle<TriangleTest::Exact>(i, triangle_at(i, r.ray.time), r, hit);
         KernelHit k;
         return kernel(i, r, k) && commit_hit(i, k, r, hit);
     }
     /// Any hit of primitive i in [r.ray.tmin, r.ray.tmax].
     bool occluded(uint32_t i, const PreparedRay& r) const {
+        if (m_triangle_test == TriangleTest::Exact && static_kind(m_kind[i]) == PrimKind::Triangle)
+            return occluded_triangle<TriangleTest::Exact>(triangle_at(i, r.ray.time), r);
         KernelHit k;
         return kernel(i, r, k) && in_interval(k, r);
     }
@@ -163,13 +173,19 @@ public:
     template <TriangleTest kTest>
     static bool intersect_triangle(uint32_t i, const TriangleData& t, PreparedRay& r, Hit& hit) {
         KernelHit k;
-        return triangle_kernel_of<kTest>(r, t, k) && commit_hit(i, k, r, hit);
+        if constexpr (kTest == TriangleTest::Exact)
+            return triangle_kernel_of<kTest>(r, t, k) && commit_exact_hit(i, t, k, r, hit);
+        else
+            return triangle_kernel_of<kTest>(r, t, k) && commit_hit(i, k, r, hit);
     }
     /// occluded() counterpart of intersect_triangle(): bit-identical to occluded(i, r).
     template <TriangleTest kTest>
     static bool occluded_triangle(const TriangleData& t, const PreparedRay& r) {
         KernelHit k;
-        return triangle_kernel_of<kTest>(r, t, k) && in_interval(k, r);
+        if constexpr (kTest == TriangleTest::Exact)
+            return triangle_kernel_of<kTest>(r, t, k) && exact_below_tmax(t, k, r);
+        else
+            return triangle_kernel_of<kTest>(r, t, k) && in_interval(k, r);
     }
     /// The triangle kernel selected by `kTest` (the one kernel() runs for that test).
     template <TriangleTest kTest>
@@ -178,8 +194,10 @@ public:
             return intersect_triangle_watertight(r, t.v0, t.v1, t.v2, k);
         else if constexpr (kTest == TriangleTest::MollerTrumbore)
             return intersect_triangle_moller(r, t.v0, t.v1, t.v2, k);
-        else
+        else if constexpr (kTest == TriangleTest::Double)
             return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
+        else
+            return intersect_triangle_exact(r, t.v0, t.v1, t.v2, k);
     }
     /// Whether kernel hit `k` lies in the closed interval [r.ray.tmin, r.ray.tmax].
     static bool in_interval(const KernelHit& k, const PreparedRay& r) {
@@ -190,11 +208,43 @@ public:
     static bool commit_hit(uint32_t i, const KernelHit& k, PreparedRay& r, Hit& hit) {
         if (!in_interval(k, r)) return false;
         if (!closer(k.t, i, hit)) return false;
+        take_hit(i, k, r, hit);
+        return true;
+    }
+    /// Make kernel hit `k` of primitive i the current hit and shrink r.ray.tmax to its t.
+    static void take_hit(uint32_t i, const KernelHit& k, PreparedRay& r, Hit& hit) {
         hit.t = k.t;
         hit.prim = i;
         hit.u = k.u;
         hit.v = k.v;
         r.ray.tmax = k.t;
+    }
+    /// Whether the exact t of exact kernel hit `k` on triangle `t` is <= r.ray.tmax (the kernel
+    /// has already decided t >= tmin exactly). Rounded t below tmax means exact t below it
+    /// (rounding is monotonic and tmax is a float); only equality needs the exact comparison.
+    static bool exact_below_tmax(const TriangleData& t, const KernelHit& k, const PreparedRay& r) {
+        if (k.t != r.ray.tmax) return k.t < r.ray.tmax;
+        return exact::compare_t(r.ray.origin, r.ray.direction, t.v0, t.v1, t.v2, r.ray.tmax) <= 0;
+    }
+    /// commit_hit for TriangleTest::Exact: the tmax side exactly, and a candidate whose rounded
+    /// t equals the current hit's (an exact-test triangle recorded in r.exact_prim) ordered by
+    /// the exact t, then by the lower index. Records the new hit's triangle in r.
+    static bool commit_exact_hit(uint32_t i, const TriangleData& t, const KernelHit& k,
+                                 PreparedRay& r, Hit& hit) {
+        if (k.t > r.ray.tmax) return false;
+        if (k.t == r.ray.tmax && hit.valid() && hit.prim == r.exact_prim && hit.t == k.t) {
+            const Vec3f cand[3] = {t.v0, t.v1, t.v2};
+            const int c = exact::compare_t(r.ray.origin, r.ray.direction, cand, r.exact_tri);
+            if (c > 0 || (c == 0 && i >= hit.prim)) return false;
+        } else {
+            if (!exact_below_tmax(t, k, r)) return false;
+            if (!closer(k.t, i, hit)) return false;
+        }
+        take_hit(i, k, r, hit);
+        r.exact_prim = i;
+        r.exact_tri[0] = t.v0;
+        r.exact_tri[1] = t.v1;
+        r.exact_tri[2] = t.v2;
         return true;
     }
 
@@ -210,6 +260,8 @@ private:
             return intersect_triangle_moller(r, t.v0, t.v1, t.v2, k);
         case TriangleTest::Double:
             return intersect_triangle_double(r, t.v0, t.v1, t.v2, k);
+        case TriangleTest::Exact:
+            return intersect_triangle_exact(r, t.v0, t.v1, t.v2, k);
         }
         return false;
     }

@@ -106,6 +106,8 @@ AcceleratorInstance Registry::create(const std::string& spec) const {
         throw UsageError("unknown accelerator '" + name + "' (known: " + known_names(*this) + ")");
     std::vector<std::pair<std::string, std::string>> values;
     for (const auto& p : entry->params) values.emplace_back(p.key, p.default_value);
+    bool has_triangle_test = false;
+    TriangleTest triangle_test = TriangleTest::Watertight;
     if (colon != std::string::npos) {
         std::string rest = spec.substr(colon + 1);
         std::vector<std::string> seen;
@@ -117,6 +119,20 @@ AcceleratorInstance Registry::create(const std::string& spec) const {
                 throw UsageError("accelerator spec '" + spec + "': expected key=value, got '" +
                                  item + "'");
             const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+            const bool own_triangle =
+                std::any_of(entry->params.begin(), entry->params.end(),
+                            [](const auto& p) { return p.key == "triangle"; });
+            if (key == "triangle" && !own_triangle) {
+                if (std::find(seen.begin(), seen.end(), key) != seen.end())
+                    throw UsageError("accelerator spec '" + spec + "': parameter '" + key +
+                                     "' given twice");
+                seen.push_back(key);
+                if (!parse_triangle_test(value, triangle_test))
+                    throw UsageError("accelerator spec '" + spec + "': triangle=" + value +
+                                     " is not one of watertight, moller-trumbore, double, exact");
+                has_triangle_test = true;
+                continue;
+            }
             auto it = std::find_if(values.begin(), values.end(),
                                    [&](const auto& kv) { return kv.first == key; });
             if (it == values.end()) {
@@ -141,7 +157,25 @@ AcceleratorInstance Registry::create(const std::string& spec) const {
     inst.spec = name;
     for (size_t i = 0; i < values.size(); ++i)
         inst.spec += (i == 0 ? ":" : ",") + values[i].first + "=" + values[i].second;
+    if (has_triangle_test) {
+        inst.has_triangle_test = true;
+        inst.triangle_test = triangle_test;
+        inst.spec += std::string(values.empty() ? ":" : ",") +
+                     "triangle=" + triangle_test_name(triangle_test);
+    }
     return inst;
+}
+
+void AcceleratorInstance::build(const PrimitiveSet& prims) {
+    own_prims.reset();
+    if (has_triangle_test) { // a copy even when the tests agree now: the set's may change later
+        auto copy = std::make_shared<PrimitiveSet>(prims);
+        copy->set_triangle_test(triangle_test);
+        own_prims = copy;
+        accel->build(*own_prims);
+    } else {
+        accel->build(prims);
+    }
 }
 
 std::vector<std::string> Registry::expand(const std::string& list) const {

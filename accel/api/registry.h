@@ -70,6 +70,21 @@ struct AcceleratorInstance {
     std::unique_ptr<Accelerator> accel;
     const AcceleratorEntry* entry = nullptr;
     std::string spec; ///< canonical "name:key=value,..." with every key
+    /// The spec's `triangle=watertight|moller-trumbore|double|exact` item, a key every spec
+    /// accepts (unless the accelerator declares its own `triangle` parameter): the triangle test
+    /// is the primitive set's, so build() builds over a private copy of the primitives with that
+    /// test. Unset: the set's own test. Listed last in `spec` when given.
+    bool has_triangle_test = false;
+    TriangleTest triangle_test = TriangleTest::Watertight;
+    std::shared_ptr<const PrimitiveSet> own_prims; ///< that copy, when build() made one
+    /// Build over `prims` (or the copy with the spec's triangle test). Use instead of
+    /// accel->build() wherever a spec may carry `triangle=`.
+    void build(const PrimitiveSet& prims);
+    /// The triangle test the accelerator's queries run with when built over `prims` (read at
+    /// query time: the spec's, else the set's current one).
+    TriangleTest effective_triangle_test(const PrimitiveSet& prims) const {
+        return has_triangle_test ? triangle_test : prims.triangle_test();
+    }
 };
 
 /// Process-wide table of accelerators. Entries add themselves at static-initialisation time.

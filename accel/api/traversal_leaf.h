@@ -62,6 +62,8 @@ public:
             return LeafMode::MollerTrumbore;
         case TriangleTest::Double:
             return LeafMode::Double;
+        case TriangleTest::Exact: // through PrimitiveSet::intersect, which routes it
+            break;
         }
         return LeafMode::Generic;
     }

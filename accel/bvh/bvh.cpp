@@ -179,6 +179,8 @@ private:
             case TriangleTest::Double:
                 return traverse<kStats, kAnyHit, kConservative>(
                     TrianglePrims<TriangleTest::Double>{tris, indices}, r, hit, stats);
+            case TriangleTest::Exact: // the generic path: PrimitiveSet::intersect's exact commit
+                break;
             }
         }
         return traverse<kStats, kAnyHit, kConservative>(GenericPrims{m_prims, indices}, r, hit,

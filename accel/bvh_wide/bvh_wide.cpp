@@ -492,6 +492,8 @@ private:
             case TriangleTest::Double:
                 mode = bvh_wide::LeafMode::Double;
                 break;
+            case TriangleTest::Exact: // the generic leaf path (PrimitiveSet::intersect)
+                break;
             }
         }
         return m_kernels.query[any_hit ? 1 : 0][stats ? 1 : 0][int(mode)];
