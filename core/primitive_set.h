@@ -233,6 +233,8 @@ public:
                                  PreparedRay& r, Hit& hit) {
         if (k.t > r.ray.tmax) return false;
         if (k.t == r.ray.tmax && hit.valid() && hit.prim == r.exact_prim && hit.t == k.t) {
+            // The current hit again (a spatial subdivision's duplicate reference): not closer.
+            if (i == hit.prim) return false;
             const Vec3f cand[3] = {t.v0, t.v1, t.v2};
             const int c = exact::compare_t(r.ray.origin, r.ray.direction, cand, r.exact_tri);
             if (c > 0 || (c == 0 && i >= hit.prim)) return false;

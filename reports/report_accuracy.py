@@ -4,7 +4,8 @@
 One table row per (accelerator, knob, value) of the JSON's "summary": the error rates as
 written (events / rays), the maximum relative t error, and the throughput ratio against the
 knob's default on the same accelerator. The plot puts every knob value at (time ratio =
-1 / throughput ratio, total error rate), one series per accelerator.
+1 / throughput ratio, total error rate), one series per accelerator, and joins the triangle
+tests' Pareto front (fastest to exact); a paragraph lists that front.
 """
 
 import json
@@ -20,7 +21,8 @@ ERROR_KEYS = (("leaks", "Leak rate"), ("wrong_answers", "Wrong-answer rate (edge
               ("self_intersections", "Self-intersection rate"),
               ("thin_gap_skips", "Thin-gap skip rate"))
 COLUMNS = (["Accelerator", "Knob", "Value", "Default"] + [c for _, c in ERROR_KEYS] +
-           ["Max rel. t error", "Mean rel. t error", "Throughput ratio", "Time ratio"])
+           ["Max rel. t error", "Mean rel. t error", "Throughput ratio", "Time ratio",
+            "Exact hits the t-bound declines"])
 
 
 def _rate(entry, key):
@@ -51,8 +53,31 @@ def rows_of(acc):
         rows.append([s.get("accel"), s.get("knob"), s.get("value"), bool(s.get("default"))] +
                     [_rate(s, k) for k, _ in ERROR_KEYS] +
                     [te.get("max_rel"), te.get("mean_rel"), s.get("throughput_ratio"),
-                     time_ratio(s)])
+                     time_ratio(s), _rate(s, "t_bound_declined")])
     return rows
+
+
+def triangle_front(acc):
+    """Per accelerator, the triangle-test values on the Pareto front of (time ratio, total
+    error rate), fastest first: [(value, time ratio, error rate)]."""
+    points = {}
+    for s in acc.get("summary") or []:
+        if s.get("knob") != "triangle":
+            continue
+        x, y = time_ratio(s), total_error_rate(s)
+        if x is None or y is None:
+            continue
+        points.setdefault(str(s.get("accel")), []).append((str(s.get("value")), x, y))
+    front = {}
+    for accel, pts in points.items():
+        pts.sort(key=lambda p: (p[1], p[2]))
+        keep, best = [], math.inf
+        for p in pts:
+            if p[2] < best:
+                keep.append(p)
+                best = p[2]
+        front[accel] = keep
+    return front
 
 
 def add_section(doc, acc, plot_path):
@@ -85,6 +110,13 @@ def add_section(doc, acc, plot_path):
     notes = acc.get("notes") or []
     if notes:
         doc.items([str(n) for n in notes])
+    front = triangle_front(acc)
+    if front:
+        doc.para("Triangle tests from fastest to exact (the Pareto front of time ratio against "
+                 "total error rate; `exact` decides every hit exactly, docs/accuracy.md): " +
+                 "; ".join("%s: %s" % (a, ", ".join("%s (time %s, error %s)" %
+                                                    (v, fmt(x), fmt(y)) for v, x, y in pts))
+                           for a, pts in sorted(front.items())) + ".")
     # Error against time: one point per knob value, one series per accelerator.
     series = {}
     for s in acc.get("summary") or []:
@@ -97,12 +129,12 @@ def add_section(doc, acc, plot_path):
         doc.para("Plot not drawn: no knob has both a time ratio and an error rate.")
         return
     path, rel = plot_path("accuracy-error-vs-time")
-    draw(path, series)
+    draw(path, series, front)
     doc.image(rel, "Accuracy versus time: total error rate against time ratio (1 = default; "
                    "a zero error rate is drawn at the bottom edge)")
 
 
-def draw(path, series):
+def draw(path, series, front=None):
     positive = [p[1] for pts in series.values() for p in pts if p[1] > 0]
     floor = min(positive) / 10.0 if positive else 1e-6
     fig, ax = plt.subplots(layout="constrained", figsize=(7.5, 5.0))
@@ -112,6 +144,10 @@ def draw(path, series):
         xs = [p[0] for p in pts]
         ys = [max(p[1], floor) for p in pts]
         ax.scatter(xs, ys, label=name, color="C%d" % (k % 10), s=22)
+        pf = (front or {}).get(name) or []
+        if len(pf) > 1:  # the triangle tests' front, fastest to exact
+            ax.plot([p[1] for p in pf], [max(p[2], floor) for p in pf], color="C%d" % (k % 10),
+                    lw=0.8, alpha=0.7)
         if len(pts) > 1 and labelled is not None:
             continue
         if len(pts) > 1:

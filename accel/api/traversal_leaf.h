@@ -15,7 +15,7 @@ namespace accelbench {
 
 /// How leaf candidates are tested: the generic PrimitiveSet path, or the triangle fast path
 /// with the triangle test fixed at compile time.
-enum class LeafMode : uint8_t { Generic, Watertight, MollerTrumbore, Double };
+enum class LeafMode : uint8_t { Generic, Watertight, MollerTrumbore, Double, Exact };
 
 /// Primitive references of an accelerator's leaves (cells), with triangle copies for the fast
 /// path. Build with assign() after the reference array is final; queries are const.
@@ -62,8 +62,8 @@ public:
             return LeafMode::MollerTrumbore;
         case TriangleTest::Double:
             return LeafMode::Double;
-        case TriangleTest::Exact: // through PrimitiveSet::intersect, which routes it
-            break;
+        case TriangleTest::Exact:
+            return LeafMode::Exact;
         }
         return LeafMode::Generic;
     }
@@ -87,6 +87,7 @@ private:
     static constexpr TriangleTest test_of(LeafMode m) {
         return m == LeafMode::MollerTrumbore ? TriangleTest::MollerTrumbore
                : m == LeafMode::Double       ? TriangleTest::Double
+               : m == LeafMode::Exact        ? TriangleTest::Exact
                                              : TriangleTest::Watertight;
     }
 
@@ -106,6 +107,8 @@ template <class F> decltype(auto) dispatch_leaf_mode(bool stats, LeafMode mode, 
             return f.template operator()<kStats, LeafMode::MollerTrumbore>();
         case LeafMode::Double:
             return f.template operator()<kStats, LeafMode::Double>();
+        case LeafMode::Exact:
+            return f.template operator()<kStats, LeafMode::Exact>();
         case LeafMode::Generic:
             break;
         }

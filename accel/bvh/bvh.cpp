@@ -179,8 +179,9 @@ private:
             case TriangleTest::Double:
                 return traverse<kStats, kAnyHit, kConservative>(
                     TrianglePrims<TriangleTest::Double>{tris, indices}, r, hit, stats);
-            case TriangleTest::Exact: // the generic path: PrimitiveSet::intersect's exact commit
-                break;
+            case TriangleTest::Exact:
+                return traverse<kStats, kAnyHit, kConservative>(
+                    TrianglePrims<TriangleTest::Exact>{tris, indices}, r, hit, stats);
             }
         }
         return traverse<kStats, kAnyHit, kConservative>(GenericPrims{m_prims, indices}, r, hit,
