@@ -482,43 +482,33 @@ TEST_CASE("trace --triangle-test exact gives the referee's hits", "[exact][cli]"
 TEST_CASE("crosscheck --reference linear:triangle=exact and --triangle-test exact",
           "[exact][cli]") {
     const std::string json_file = test::write_temp_file("", ".json");
-    {
-        const test::CommandResult r =
-            test::run_cli("crosscheck spd:tetra:3 --reference linear:triangle=exact --accels "
-                          "bvh,kdtree --rays primary,edges --count 300 --json '" +
-                          json_file + "'");
+    // crosscheck of bvh and kdtree on primary and edge rays with `options`: its JSON.
+    auto crosscheck = [&](const std::string& options) {
+        const test::CommandResult r = test::run_cli(
+            "crosscheck spd:tetra:3 " + options +
+            " --accels bvh,kdtree --rays primary,edges --count 300 --json '" + json_file + "'");
         INFO(r.output);
         REQUIRE(r.exit_code == 0);
         std::ifstream in(json_file);
-        const nlohmann::json j = nlohmann::json::parse(in);
-        CHECK(j["reference"] == "linear:triangle=exact");
-        CHECK(j["triangle_test"] == "watertight");
-        const nlohmann::json& scene = j["scenes"][0];
-        CHECK(scene["reference"] == "linear:triangle=exact");
-        size_t rows = 0;
-        for (const auto& res : scene["results"]) {
-            // The watertight accelerators are held to tolerance against the exact reference.
-            if (res["accel"].get<std::string>().rfind("linear", 0) == 0) continue;
-            CHECK(res["exact"] == false);
-            CHECK(res["failed"] == 0);
-            ++rows;
-        }
-        CHECK(rows == 4);
+        return nlohmann::json::parse(in);
+    };
+    nlohmann::json j = crosscheck("--reference linear:triangle=exact");
+    CHECK(j["reference"] == "linear:triangle=exact");
+    CHECK(j["triangle_test"] == "watertight");
+    CHECK(j["scenes"][0]["reference"] == "linear:triangle=exact");
+    size_t rows = 0;
+    for (const auto& res : j["scenes"][0]["results"]) {
+        // The watertight accelerators are held to tolerance against the exact reference.
+        CHECK(res["exact"] == false);
+        CHECK(res["failed"] == 0);
+        ++rows;
     }
-    {
-        const test::CommandResult r =
-            test::run_cli("crosscheck spd:tetra:3 --triangle-test exact --accels bvh,kdtree "
-                          "--rays primary,edges --count 300 --json '" +
-                          json_file + "'");
-        INFO(r.output);
-        REQUIRE(r.exit_code == 0);
-        std::ifstream in(json_file);
-        const nlohmann::json j = nlohmann::json::parse(in);
-        CHECK(j["triangle_test"] == "exact");
-        for (const auto& res : j["scenes"][0]["results"]) {
-            CHECK(res["exact"] == true); // same test as the reference: bit for bit
-            CHECK(res["identical"] == res["rays"]);
-        }
+    CHECK(rows == 4);
+    j = crosscheck("--triangle-test exact");
+    CHECK(j["triangle_test"] == "exact");
+    for (const auto& res : j["scenes"][0]["results"]) {
+        CHECK(res["exact"] == true); // same test as the reference: bit for bit
+        CHECK(res["identical"] == res["rays"]);
     }
     // A bad value of the spec item is a usage error (exit 2).
     CHECK(test::run_cli("crosscheck spd:tetra:1 --reference linear:triangle=exakt").exit_code == 2);
