@@ -810,7 +810,9 @@ AccuracyArgs report_accuracy_args(bool quick) {
     for (std::string& s : args.scenes)
         if (s.rfind("scenes/", 0) == 0 && !std::filesystem::exists(s)) s = source_file(s);
     args.count = quick ? 200 : 2000;
-    args.min_time = quick ? 0.01 : 0.03;
+    // 20 ms per timed pass (the command's own default is 30 ms): with the exact test the sweep
+    // has two more rows, and a two-scene report stays within 30 s (issue 22).
+    args.min_time = quick ? 0.01 : 0.02;
     args.repetitions = quick ? 3 : 5;
     return args;
 }
