@@ -760,8 +760,8 @@ json run_accuracy(const AccuracyArgs& args, std::ostream& log) {
             }
         }
         s["default"] = is_default;
-        for (const char* key : {"leaks", "wrong_answers", "self_intersections", "thin_gap_skips",
-                                "t_bound_declined"})
+        for (const char* key :
+             {"leaks", "wrong_answers", "self_intersections", "thin_gap_skips", "t_bound_declined"})
             s[key] = counts.count(key) ? counts[key].to_json() : json(nullptr);
         s["t_error"] = te.compared ? te.to_json() : json(nullptr);
         s["throughput_ratio"] = n_ratio ? json(std::exp(log_ratio / n_ratio)) : json(nullptr);
@@ -838,7 +838,8 @@ Runner add_accuracy_command(CLI::App& app) {
         "(watertight*, moller-trumbore, double, exact), sphere test (stable*, naive), box test "
         "(conservative*, plain; only for accelerators with a 'box' parameter), secondary-ray "
         "origin (error-bound*, waechter-binder, epsilon 1e-6/1e-4/1e-2 absolute and times the "
-        "scene diagonal, none, and none with the exact triangle test). Baselines (Embree, CGAL) use their own kernels: one row each.\n"
+        "scene diagonal, none, and none with the exact triangle test). Baselines (Embree, CGAL) "
+        "use their own kernels: one row each.\n"
         "Errors: leaks (rays from inside, and from far outside, of closed sphere meshes at 0, "
         "1e4, 1e5, 1e6 from the origin that miss), wrong answers on the edges ray class against "
         "CGAL's exact predicates, self-intersections (spawned rays hitting their own surface), "
