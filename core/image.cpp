@@ -23,44 +23,47 @@ static float srgb_encode(float linear) {
 }
 
 /// The image module's writer, opened on first use: $ACCELBENCH_IMAGE_MODULE if set (and then only
-/// that), else
-/// ACCELBENCH_IMAGE_MODULE_INSTALL_DIR beside the executable (an installed tree), else the
-/// build tree's module. Throws UsageError naming every place it looked.
+/// that), else ACCELBENCH_IMAGE_MODULE_INSTALL_DIR beside the executable (an installed tree), else
+/// the build tree's module. Throws UsageError naming every place it looked.
 static accelbench_image_write_fn image_writer() {
     static std::once_flag once;
     static accelbench_image_write_fn fn = nullptr;
     static std::string failure;
     std::call_once(once, [] {
         std::vector<std::string> candidates;
-        const char* env = std::getenv("ACCELBENCH_IMAGE_MODULE");
-        if (env && *env) candidates.push_back(env); // when set, the only place to look
         std::error_code ec;
-        const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-        if (!(env && *env) && !ec)
-            candidates.push_back((exe.parent_path() / ACCELBENCH_IMAGE_MODULE_INSTALL_DIR /
-                                  ACCELBENCH_IMAGE_MODULE_NAME)
-                                     .lexically_normal()
-                                     .string());
+        if (const char* env = std::getenv("ACCELBENCH_IMAGE_MODULE"); env && *env) {
+            candidates.push_back(env);
+        } else {
+            const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+            if (!ec)
+                candidates.push_back((exe.parent_path() / ACCELBENCH_IMAGE_MODULE_INSTALL_DIR /
+                                      ACCELBENCH_IMAGE_MODULE_NAME)
+                                         .lexically_normal()
+                                         .string());
 #ifdef ACCELBENCH_IMAGE_MODULE_BUILD_PATH
-        if (!(env && *env)) candidates.push_back(ACCELBENCH_IMAGE_MODULE_BUILD_PATH);
+            candidates.push_back(ACCELBENCH_IMAGE_MODULE_BUILD_PATH);
 #endif
+        }
         std::string tried;
+        const auto reject = [&tried](const std::string& c, const std::string& why) {
+            tried += (tried.empty() ? "" : ", ") + c + " (" + why + ")";
+        };
         for (const std::string& c : candidates) {
             if (!std::filesystem::exists(c, ec)) {
-                tried += (tried.empty() ? "" : ", ") + c + " (absent)";
+                reject(c, "absent");
                 continue;
             }
             void* handle = dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
             if (!handle) {
                 const char* why = dlerror();
-                tried +=
-                    (tried.empty() ? "" : ", ") + c + " (" + (why ? why : "dlopen failed") + ")";
+                reject(c, why ? why : "dlopen failed");
                 continue;
             }
             fn = reinterpret_cast<accelbench_image_write_fn>(
                 dlsym(handle, "accelbench_image_write"));
             if (fn) return;
-            tried += (tried.empty() ? "" : ", ") + c + " (no accelbench_image_write)";
+            reject(c, "no accelbench_image_write");
         }
         failure = "the image module " ACCELBENCH_IMAGE_MODULE_NAME
                   " (OpenImageIO) could not be loaded; tried " +
