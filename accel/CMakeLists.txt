@@ -1,14 +1,16 @@
 add_library(accelbench_accel_api STATIC api/registry.cpp api/compare.cpp api/plugin.cpp)
 target_link_libraries(accelbench_accel_api PUBLIC accelbench_core PRIVATE ${CMAKE_DL_LIBS})
 
-# Every sub-folder with a CMakeLists.txt is an accelerator: adding one edits no list here.
+# api/ is the interface plugins build against, common/ the shared skeleton of accelerators
+# (header-only). Every other sub-folder with a CMakeLists.txt is an accelerator: adding one
+# edits no list here.
 # ACCELBENCH_ACCELS (a ;-list of folder names) restricts the set, for quick partial builds.
 set(ACCELBENCH_ACCELS "" CACHE STRING "Only build these accelerator folders (empty: all)")
 file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
      ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT children)
 foreach(child IN LISTS children)
-  if(NOT child STREQUAL "api" AND IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
+  if(NOT child MATCHES "^(api|common)$" AND IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
      AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
     if(ACCELBENCH_ACCELS AND NOT child IN_LIST ACCELBENCH_ACCELS)
       continue()

@@ -64,16 +64,17 @@ if(NOT ACCELBENCH_SANITIZE)
         "ACCELBENCH_FPTRAP=survey;ACCELBENCH_FPTRAP_ALLOWLIST=${fptrap_allowlist}")
     endif()
   endforeach()
-  # The check can fail: the allowlist without its PreparedRay line must reject HC12 (axis-
-  # parallel rays, 1/0 in PreparedRay) with exit status 3 and name the site.
+  # The check can fail: the allowlist without its LeafAccelerator lines must reject HC12 (axis-
+  # parallel rays, 1/0 in the PreparedRay that accel/common/leaf_accelerator.h inlines into
+  # the entry of bsp and the other spatial structures) with exit status 3 and name the site.
   if(TARGET test_hard_cases)
     file(STRINGS ${fptrap_allowlist} allow_lines)
-    list(FILTER allow_lines EXCLUDE REGEX "PreparedRay::PreparedRay")
+    list(FILTER allow_lines EXCLUDE REGEX "LeafAccelerator<")
     list(JOIN allow_lines "\n" allow_text)
     file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/fptrap_selftest_allowlist.txt "${allow_text}\n")
     set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${fptrap_allowlist})
     add_test(NAME fptrap_allowlist_selftest COMMAND sh -c
-      "out=$(\"$0\" \"$1\" 2>&1); rc=$?; printf '%s\\n' \"$out\"; [ $rc -eq 3 ] && printf '%s' \"$out\" | grep -q '^  test_hard_cases +0x[0-9a-f]* accelbench::PreparedRay::PreparedRay'"
+      "out=$(\"$0\" \"$1\" 2>&1); rc=$?; printf '%s\\n' \"$out\"; [ $rc -eq 3 ] && printf '%s' \"$out\" | grep -q '^  test_hard_cases +0x[0-9a-f]* accelbench::LeafAccelerator<'"
       $<TARGET_FILE:test_hard_cases> "HC12 axis-aligned rays into a closed cube with a second one behind")
     set_tests_properties(fptrap_allowlist_selftest PROPERTIES LABELS fptrap TIMEOUT 600 ENVIRONMENT
       "ACCELBENCH_FPTRAP=survey;ACCELBENCH_FPTRAP_ALLOWLIST=${CMAKE_CURRENT_BINARY_DIR}/fptrap_selftest_allowlist.txt")

@@ -16,6 +16,8 @@ enum Capability : uint32_t {
     kCapSpheres = 1u << 1,
     kCapCones = 1u << 2,
     kCapMotionBlur = 1u << 3,
+    /// Every primitive kind, moving or not.
+    kCapAll = kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
 };
 /// Names of the capability bits set in `caps` ("triangles", "spheres", ...).
 std::vector<std::string> capability_names(uint32_t caps);

@@ -6,6 +6,7 @@
 /// PrimitiveSet::intersect, hence bit-identical) without the per-candidate kind switch and
 /// index indirection.
 #include "core/primitive_set.h"
+#include "core/stats.h"
 
 #include <cstdint>
 #include <utility>
@@ -81,6 +82,24 @@ public:
             return m_prims->occluded(m_refs[k], r);
         else
             return PrimitiveSet::occluded_triangle<test_of(kMode)>(m_tris[k], r);
+    }
+
+    /// Tests references [first, first + n) in order, counting each test: the closest hit into
+    /// *hit (kAny false; returns whether one was found) or any hit (kAny true, hit unused;
+    /// returns true at the first).
+    template <bool kAny, LeafMode kMode, bool kStats>
+    bool test_range(size_t first, size_t n, PreparedRay& r, Hit* hit,
+                    const StatsCounter<kStats>& count) const {
+        bool found = false;
+        for (size_t k = first; k < first + n; ++k) {
+            count.test();
+            if constexpr (kAny) {
+                if (occluded<kMode>(k, r)) return true;
+            } else {
+                found |= intersect<kMode>(k, r, *hit);
+            }
+        }
+        return found;
     }
 
 private:

@@ -3,6 +3,8 @@
 /// shared by accel/kdtree and accel/bsp: Havran's recursive TA_B^rec in its stack form (Wald's
 /// thesis 2004), over split planes thickened by a spatial pad so that rounding of the
 /// plane distances never drops a child holding a hit (see accel/kdtree/README.md).
+#include "accel/api/traversal_leaf.h"
+#include "core/bounds.h"
 #include "core/intersect.h"
 #include "core/stats.h"
 
@@ -10,6 +12,10 @@
 #include <cstdint>
 
 namespace accelbench {
+
+/// Depth limit of the split trees of kdtree and bsp, and the traversal stack it needs.
+inline constexpr int kSplitTreeMaxDepth = 60;
+inline constexpr int kSplitTreeStackSize = kSplitTreeMaxDepth + 4;
 
 /// Restrict [lo, hi] to the t where s(t) = s_o + t/inv is at most `pad` (the half-space s <= 0
 /// thickened by pad). inv = 1/s_d may be +-inf; a NaN bound (ray exactly on the thickened
@@ -99,6 +105,37 @@ bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, floa
         if (alive && leaf(idx)) return true;
     }
     return false;
+}
+
+/// A whole query of a split tree whose leaves reference `refs`: clips the ray to the thickened
+/// root box `root`, walks the tree front to back (traverse_split_tree) and tests each reached
+/// leaf's references in order. Besides what traverse_split_tree needs, Tree provides
+/// `std::pair<size_t, uint32_t> leaf_refs(uint32_t idx)` (first reference, count). Returns the
+/// closest hit into *hit (kAny false) or whether any hit exists (kAny true).
+template <bool kStats, bool kAny, LeafMode kMode, class Tree>
+bool query_split_tree(const Tree& tree, const Bounds3f& root, float scene_abs, const LeafRefs& refs,
+                      PreparedRay& r, Hit* hit, TraversalStats* stats) {
+    const StatsCounter<kStats> count{stats};
+    const float pad = split_tree_pad(r, scene_abs);
+    const Vec3f& o = r.ray.origin;
+    float tn = r.ray.tmin, tf = r.ray.tmax;
+    for (int a = 0; a < 3; ++a) {
+        clip_above(o[a] - root.lo[a], r.inv_dir[a], pad, tn, tf);
+        clip_below(o[a] - root.hi[a], r.inv_dir[a], pad, tn, tf);
+    }
+    if (!(tn <= tf)) return false;
+    bool found = false;
+    const bool stopped =
+        traverse_split_tree<kSplitTreeStackSize>(tree, r, pad, tn, tf, count, [&](uint32_t idx) {
+            const auto [first, n] = tree.leaf_refs(idx);
+            if (n == 0) return false;
+            count.leaf();
+            const bool any = refs.test_range<kAny, kMode>(first, n, r, hit, count);
+            if constexpr (kAny) return any;
+            found |= any;
+            return false;
+        });
+    return kAny ? stopped : found;
 }
 
 } // namespace accelbench

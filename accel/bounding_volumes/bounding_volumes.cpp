@@ -2,9 +2,9 @@
 /// primitive; a flat list with no hierarchy (the idea of Kay & Kajiya 1986, without the tree).
 #include "accel/api/prune_window.h"
 #include "accel/api/registry.h"
+#include "accel/common/build.h"
 
 #include <algorithm>
-#include <chrono>
 #include <vector>
 
 namespace accelbench {
@@ -57,7 +57,7 @@ public:
                                                                      : Volume::Box) {}
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         m_prims = &prims;
         m_scene_scale = max_abs_coordinate(prims.total_bounds());
         m_spheres.clear();
@@ -66,8 +66,7 @@ public:
             for (uint32_t i = 0; i < prims.size(); ++i)
                 m_spheres.push_back(sphere_around(prims.bounds(i)));
         }
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
@@ -141,7 +140,7 @@ private:
 ACCELBENCH_REGISTER_ACCELERATOR(BoundingVolumesAccel, "bounding-volumes",
                                 "a bounding volume per primitive tested before it, no hierarchy "
                                 "(Kay & Kajiya 1986)",
-                                kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+                                kCapAll,
                                 {{"volume", "box", "box (slab test) | sphere (conservative)"}});
 
 } // namespace accelbench

@@ -3,21 +3,16 @@
 /// three axes, chosen by the SAH over the node's exactly tracked convex polytope. Robustness
 /// scheme (tolerant classification, thickened planes in traversal): see README.md.
 #include "accel/api/registry.h"
-#include "accel/api/traversal_leaf.h"
-#include "accel/api/traversal_stack.h"
+#include "accel/common/split_tree.h"
 #include "core/errors.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <sstream>
 #include <vector>
 
 namespace accelbench {
 namespace {
 
-constexpr int kMaxDepthLimit = 60;
-constexpr int kStackSize = kMaxDepthLimit + 4;
 constexpr uint32_t kMaxPayload = (1u << 31) - 1;
 
 /// 24-byte node: plane dot(normal, x) = offset (below: <= offset) for an interior node, whose
@@ -28,6 +23,7 @@ struct BspNode {
     uint32_t bits;  ///< bit 0: leaf; high 31 bits: above child index (interior) or count (leaf)
     uint32_t first; ///< leaf: first primitive index in m_indices
     bool leaf() const { return bits & 1u; }
+    uint32_t first_ref() const { return first; }
     uint32_t payload() const { return bits >> 1; }
 };
 static_assert(sizeof(BspNode) == 24);
@@ -169,10 +165,10 @@ struct Plane {
     float offset;
 };
 
-class BspAccel final : public Accelerator {
+class BspAccel final : public SplitTreeAccelerator<BspAccel, BspNode> {
 public:
     explicit BspAccel(const Params& p) {
-        m_max_depth_param = int(p.integer("max_depth", 0, kMaxDepthLimit));
+        m_max_depth_param = int(p.integer("max_depth", 0, kSplitTreeMaxDepth));
         m_candidates = uint32_t(p.integer("candidates", 1, 1 << 20));
         m_ct = p.real("ct", 0.0, 1e9);
         m_ci = p.real("ci", 1e-9, 1e9);
@@ -181,27 +177,11 @@ public:
     }
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
-        m_prims = &prims;
-        m_nodes.clear();
-        m_indices.clear();
-        m_leaf.clear();
-        m_depth = 0;
-        m_leaves = m_axis_splits = m_free_splits = 0;
-        m_sah = 0.0;
-        m_bounds = prims.total_bounds();
+        const BuildClock clock;
+        begin_build(prims, m_max_depth_param, 1.3); // Havran's 8 + 1.3 log2 N
+        m_axis_splits = m_free_splits = 0;
         const uint32_t n = uint32_t(prims.size());
-        m_scene_abs = 0.0f;
-        if (n)
-            for (int a = 0; a < 3; ++a)
-                m_scene_abs =
-                    std::max({m_scene_abs, std::fabs(m_bounds.lo[a]), std::fabs(m_bounds.hi[a])});
         m_tolerance = double(m_scene_abs) * 0x1p-21;
-        m_max_depth = m_max_depth_param > 0
-                          ? m_max_depth_param
-                          : std::min(kMaxDepthLimit,
-                                     int(std::lround(8.0 + 1.3 * std::log2(std::max(1u, n)))));
-        m_max_bytes = m_max_mb * 1024.0 * 1024.0;
 
         // Classification points: a triangle's vertices (the exact hull), else its box corners.
         m_point_first.assign(n + 1, 0);
@@ -235,72 +215,27 @@ public:
         m_root_area = bounded ? polytope_area(root) : 0.0;
         m_scale = std::max(1e-300, double(m_scene_abs));
         build_node(root, m_root_area, ids, 0);
-        // Triangle copies for the leaf fast path, unless they would break the memory cap.
-        const bool copies =
-            double(bytes() + LeafRefs::copy_bytes(prims, m_indices.size())) <= m_max_bytes;
-        m_leaf.assign(prims, std::move(m_indices), copies);
-        m_indices.clear();
+        finish_build(prims);
         std::vector<Vec3d>().swap(m_points);
         std::vector<uint32_t>().swap(m_point_first);
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
-
-    bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
-        PreparedRay r(ray);
-        if (!r.valid || !m_prims || m_prims->empty()) return false;
-        const bool found = dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
-            return traverse<kS, false, kM>(r, &hit, stats);
-        });
-        if (found) ray.tmax = hit.t;
-        return found;
-    }
-
-    bool occluded(const Ray& ray, TraversalStats* stats) const override {
-        PreparedRay r(ray);
-        if (!r.valid || !m_prims || m_prims->empty()) return false;
-        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
-            return traverse<kS, true, kM>(r, nullptr, stats);
-        });
-    }
-
-    Bounds3f bounds() const override { return m_bounds; }
 
     AccelInfo info() const override {
-        AccelInfo info;
-        info.nodes = m_nodes.size();
-        info.leaves = m_leaves;
-        info.depth = uint32_t(m_depth);
-        info.refs_per_prim =
-            m_prims && !m_prims->empty() ? double(m_leaf.size()) / double(m_prims->size()) : 0.0;
-        info.sah_cost = m_sah;
-        info.bytes = bytes();
-        info.build_seconds = m_build_seconds;
-        info.extra["max_depth"] = double(m_max_depth);
+        AccelInfo info = tree_info();
         info.extra["axis_splits"] = double(m_axis_splits);
         info.extra["free_splits"] = double(m_free_splits);
         return info;
     }
 
 private:
+    friend class SplitTreeAccelerator<BspAccel, BspNode>;
     struct Counts {
         uint32_t below = 0, above = 0, planar = 0; ///< strictly below / strictly above / flat
         uint32_t both = 0;
     };
 
-    uint64_t bytes() const {
-        return m_nodes.size() * sizeof(BspNode) + m_indices.size() * sizeof(uint32_t) +
-               m_leaf.bytes();
-    }
-
-    void check_memory() const {
-        if (double(bytes()) > m_max_bytes) {
-            std::ostringstream msg;
-            msg << "bsp: build exceeds max_mb=" << m_max_mb << " (" << bytes()
-                << " bytes of nodes and references so far)";
-            throw UsageError(msg.str());
-        }
-    }
+    void check_memory() const { SplitTreeAccelerator::check_memory("bsp"); }
 
     /// Side of primitive `id`: 0 both, 1 below only, 2 above only, 3 flat in the plane (within
     /// the tolerance). Touching a side within the tolerance counts as that side only.
@@ -504,10 +439,7 @@ private:
     }
 
     /// The node layout as traverse_split_tree sees it: the ray-plane distance per node.
-    struct TreeView {
-        const BspNode* nodes;
-        bool is_leaf(uint32_t idx) const { return nodes[idx].leaf(); }
-        uint32_t above(uint32_t idx) const { return nodes[idx].payload(); }
+    struct TreeView : SplitTreeNodes<BspNode> {
         void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
             const BspNode& n = nodes[idx];
             const Vec3f& o = r.ray.origin;
@@ -517,64 +449,23 @@ private:
         }
     };
 
-    /// Front-to-back stack traversal over planes thickened by the ray's pad
-    /// (accel/api/traversal_stack.h); a node is skipped only when its entry t exceeds tmax.
-    template <bool kStats, bool kAny, LeafMode kMode>
-    bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
-        const StatsCounter<kStats> count{stats};
-        const float pad = split_tree_pad(r, m_scene_abs);
-        const Vec3f& o = r.ray.origin;
-        float tn = r.ray.tmin, tf = r.ray.tmax;
-        for (int a = 0; a < 3; ++a) {
-            clip_above(o[a] - m_bounds.lo[a], r.inv_dir[a], pad, tn, tf);
-            clip_below(o[a] - m_bounds.hi[a], r.inv_dir[a], pad, tn, tf);
-        }
-        if (!(tn <= tf)) return false;
-        bool found = false;
-        const bool stopped = traverse_split_tree<kStackSize>(
-            TreeView{m_nodes.data()}, r, pad, tn, tf, count, [&](uint32_t idx) {
-                const BspNode& leaf = m_nodes[idx];
-                const uint32_t n = leaf.payload();
-                if (n == 0) return false;
-                count.leaf();
-                for (size_t k = leaf.first; k < size_t(leaf.first) + n; ++k) {
-                    count.test();
-                    if constexpr (kAny) {
-                        if (m_leaf.occluded<kMode>(k, r)) return true;
-                    } else {
-                        found |= m_leaf.intersect<kMode>(k, r, *hit);
-                    }
-                }
-                return false;
-            });
-        return kAny ? stopped : found;
-    }
-
-    // Parameters.
-    double m_ct = 1.0, m_ci = 1.5, m_max_mb = 4096.0;
+    // Parameters (max_mb is the base's m_max_mb).
+    double m_ct = 1.0, m_ci = 1.5;
     int m_max_depth_param = 0;
     uint32_t m_candidates = 32, m_leaf_size = 1;
 
-    // Build state and result.
-    const PrimitiveSet* m_prims = nullptr;
-    std::vector<BspNode> m_nodes;
-    std::vector<uint32_t> m_indices; ///< references during the build, then moved to m_leaf
-    LeafRefs m_leaf;
+    // Build state and result beyond the base's.
     std::vector<Vec3d> m_points;
     std::vector<uint32_t> m_point_first;
-    Bounds3f m_bounds;
-    float m_scene_abs = 0.0f;
-    double m_tolerance = 0.0, m_scale = 1.0;
-    int m_max_depth = 0, m_depth = 0;
-    uint64_t m_leaves = 0, m_axis_splits = 0, m_free_splits = 0;
-    double m_sah = 0.0, m_root_area = 0.0, m_max_bytes = 0.0, m_build_seconds = 0.0;
+    double m_tolerance = 0.0, m_scale = 1.0, m_root_area = 0.0;
+    uint64_t m_axis_splits = 0, m_free_splits = 0;
 };
 
 } // namespace
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     BspAccel, "bsp", "general BSP tree with arbitrary planes, SAH over polytopes (Ize et al. 2008)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+    kCapAll,
     {{"max_depth", "0", "depth cap; 0 = 8 + 1.3 log2 N, at most 60"},
      {"candidates", "32",
       "free candidate planes per node: 4 from each of candidates/4 sampled triangles"},

@@ -2,6 +2,7 @@
 /// Intersection and Distance Computation", CGAL User and Reference Manual) as an external
 /// baseline, with a choice of geometric kernel. Compared with tolerance, never bit for bit.
 #include "accel/api/registry.h"
+#include "accel/common/build.h"
 #include "core/errors.h"
 
 #include <CGAL/AABB_traits.h>
@@ -11,7 +12,6 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -208,14 +208,13 @@ public:
                              std::to_string(prims.count(PrimKind::MovingTriangle) +
                                             prims.count(PrimKind::MovingSphere)) +
                              " moving primitives)");
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         m_built = false;
         m_tree->build(prims);
         m_bounds = prims.total_bounds();
         m_triangle_count = prims.size();
         m_built = true;
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats*) const override {

@@ -1,6 +1,7 @@
 /// `embree`: Intel Embree 3 as an external baseline (Wald et al., "Embree: A Kernel Framework
 /// for Efficient CPU Ray Tracing", SIGGRAPH 2014). Compared with tolerance, never bit for bit.
 #include "accel/api/registry.h"
+#include "accel/common/build.h"
 #include "core/errors.h"
 
 #include <embree3/rtcore.h>
@@ -8,7 +9,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -165,7 +165,7 @@ public:
     EmbreeAccel& operator=(const EmbreeAccel&) = delete;
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         if (m_scene) rtcReleaseScene(m_scene);
         m_scene = nullptr;
         m_prims = &prims;
@@ -222,8 +222,7 @@ public:
         check_error("rtcCommitScene");
 
         m_bounds = prims.total_bounds();
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
         // Embree's own allocations (BVH, primitive blocks) by the memory monitor, plus the
         // shared buffers we own and Embree reads in place.
         m_embree_bytes = uint64_t(std::max<int64_t>(0, m_live_bytes.load() - bytes_before));
@@ -590,7 +589,7 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR_EX(
     EmbreeAccel, "embree", "Intel Embree 3 BVH (external baseline, compared with tolerance)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur, /*baseline=*/true,
+    kCapAll, /*baseline=*/true,
     /*test_only=*/false,
     {{"quality", "medium", "BVH build quality: low|medium|high (RTC_BUILD_QUALITY_*)"},
      {"robust", "false", "RTC_SCENE_FLAG_ROBUST: watertight triangle test, no fast paths"},

@@ -1,12 +1,13 @@
 /// `grid`: uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987). See README.md.
 #include "accel/grid/grid.h"
 #include "accel/api/prune_window.h"
-#include "accel/grid/triangle_box.h"
+#include "accel/common/build.h"
+#include "accel/common/mailbox.h"
+#include "accel/common/triangle_box.h"
 
 #include "core/errors.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -24,21 +25,6 @@ constexpr float kSlack = 1.0f / 4096.0f;
 constexpr double kMarginScale = 1.0 / 262144.0; // 2^-18
 /// Largest accepted number of cells along one axis (keeps plane positions monotone in float).
 constexpr uint32_t kMaxAxisCells = 1u << 20;
-
-/// Direct-mapped per-ray cache of recently tested primitive ids. Lives on the caller's stack,
-/// so the const accelerator stays free of shared mutable state.
-struct Mailbox {
-    static constexpr uint32_t kSlots = 64;
-    uint32_t ids[kSlots];
-    Mailbox() { std::fill(ids, ids + kSlots, kNoPrimitive); }
-    /// True if `prim` was tested before (then skip it); otherwise remembers it.
-    bool seen(uint32_t prim) {
-        uint32_t& slot = ids[(prim * 2654435761u) >> 26];
-        if (slot == prim) return true;
-        slot = prim;
-        return false;
-    }
-};
 
 /// Parses "0", "N" or "NXxNYxNZ"; throws UsageError otherwise.
 std::array<uint32_t, 3> parse_resolution(const std::string& s) {
@@ -155,7 +141,7 @@ bool GridAccel::cell_overlaps(const PrimitiveSet& prims, uint32_t prim, uint32_t
 }
 
 void GridAccel::build(const PrimitiveSet& prims) {
-    const auto start = std::chrono::steady_clock::now();
+    const BuildClock clock;
     m_prims = &prims;
     m_bounds = prims.total_bounds();
     m_res = {0, 0, 0};
@@ -248,8 +234,7 @@ void GridAccel::build(const PrimitiveSet& prims) {
     const double bytes =
         (cells_d + 1.0 + double(total)) * 4.0 + double(LeafRefs::copy_bytes(prims, total));
     m_refs.assign(prims, std::move(refs), bytes <= cap_bytes);
-    m_build_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    m_build_seconds = clock.seconds();
 }
 
 template <class Visit> void GridAccel::walk(PreparedRay& r, Visit&& visit) const {
@@ -326,7 +311,7 @@ static inline bool keep_walking(float t_exit, float tmax) {
 }
 
 template <bool kStats, bool kAny, LeafMode kMode>
-bool GridAccel::query(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
+bool GridAccel::traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
     const StatsCounter<kStats> count{stats};
     Mailbox mailbox;
     bool found = false;
@@ -351,24 +336,6 @@ bool GridAccel::query(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
     return found;
 }
 
-bool GridAccel::intersect(Ray& ray, Hit& hit, TraversalStats* stats) const {
-    PreparedRay r(ray);
-    if (!r.valid || !m_prims) return false;
-    const bool found = dispatch_leaf_mode(stats, m_refs.mode(), [&]<bool kS, LeafMode kM>() {
-        return query<kS, false, kM>(r, &hit, stats);
-    });
-    if (found) ray.tmax = hit.t;
-    return found;
-}
-
-bool GridAccel::occluded(const Ray& ray, TraversalStats* stats) const {
-    PreparedRay r(ray);
-    if (!r.valid || !m_prims) return false;
-    return dispatch_leaf_mode(stats, m_refs.mode(), [&]<bool kS, LeafMode kM>() {
-        return query<kS, true, kM>(r, nullptr, stats);
-    });
-}
-
 std::vector<std::array<uint32_t, 3>> GridAccel::cell_path(const Ray& ray) const {
     std::vector<std::array<uint32_t, 3>> path;
     PreparedRay r(ray);
@@ -381,19 +348,15 @@ std::vector<std::array<uint32_t, 3>> GridAccel::cell_path(const Ray& ray) const 
 }
 
 AccelInfo GridAccel::info() const {
-    AccelInfo info;
     const uint64_t cells = m_offsets.empty() ? 0 : m_offsets.size() - 1;
-    info.nodes = cells;
-    info.leaves = m_nonempty;
+    const uint64_t bytes =
+        sizeof(*this) + m_offsets.size() * sizeof(uint32_t) + m_refs.bytes() +
+        (m_planes[0].size() + m_planes[1].size() + m_planes[2].size()) * sizeof(float);
+    AccelInfo info = leaf_info(cells, m_nonempty, 0, m_refs, m_prims, bytes, m_build_seconds);
     info.extra["empty_cells"] = double(cells - m_nonempty);
     info.extra["cells_x"] = m_res[0];
     info.extra["cells_y"] = m_res[1];
     info.extra["cells_z"] = m_res[2];
-    info.refs_per_prim =
-        m_prims && !m_prims->empty() ? double(m_refs.size()) / double(m_prims->size()) : 0.0;
-    info.bytes = sizeof(*this) + m_offsets.size() * sizeof(uint32_t) + m_refs.bytes() +
-                 (m_planes[0].size() + m_planes[1].size() + m_planes[2].size()) * sizeof(float);
-    info.build_seconds = m_build_seconds;
     std::ostringstream details;
     details << m_res[0] << "x" << m_res[1] << "x" << m_res[2]
             << " cells, insert=" << (m_exact_insert ? "exact" : "bbox");
@@ -402,8 +365,7 @@ AccelInfo GridAccel::info() const {
 }
 
 ACCELBENCH_REGISTER_ACCELERATOR(
-    GridAccel, "grid", "uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+    GridAccel, "grid", "uniform grid, CSR cell lists, 3D-DDA (Amanatides & Woo 1987)", kCapAll,
     {{"lambda", "1.5", "density: about lambda*N^(1/3) cells along the longest axis (> 0)"},
      {"resolution", "0", "cells per axis: 0 = use lambda, N, or NXxNYxNZ"},
      {"insert", "bbox",

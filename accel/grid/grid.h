@@ -4,6 +4,7 @@
 /// The class is exposed (not only registered) so tests can inspect the cell walk.
 #include "accel/api/registry.h"
 #include "accel/api/traversal_leaf.h"
+#include "accel/common/leaf_accelerator.h"
 
 #include <array>
 #include <vector>
@@ -12,15 +13,13 @@ namespace accelbench {
 
 /// Uniform grid over the scene bounds. Parameters: lambda, resolution, insert, mailbox, max_mb
 /// (see accel/grid/README.md). Const after build; safe to query from many threads.
-class GridAccel final : public Accelerator {
+class GridAccel final : public LeafAccelerator<GridAccel> {
 public:
     /// Reads and validates the parameters; throws UsageError on a bad value.
     explicit GridAccel(const Params& params);
 
     /// Builds the cell table; throws UsageError when it would exceed max_mb.
     void build(const PrimitiveSet& prims) override;
-    bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override;
-    bool occluded(const Ray& ray, TraversalStats* stats) const override;
     Bounds3f bounds() const override { return m_bounds; }
     AccelInfo info() const override;
 
@@ -31,10 +30,13 @@ public:
     std::vector<std::array<uint32_t, 3>> cell_path(const Ray& ray) const;
 
 private:
+    friend class LeafAccelerator<GridAccel>;
+    bool ready() const { return m_prims != nullptr; }
+    LeafMode leaf_mode() const { return m_refs.mode(); }
     template <class Visit> void walk(PreparedRay& r, Visit&& visit) const;
     /// Closest hit (kAny false, `hit` non-null) or any hit along the DDA walk.
     template <bool kStats, bool kAny, LeafMode kMode>
-    bool query(PreparedRay& r, Hit* hit, TraversalStats* stats) const;
+    bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const;
     void choose_resolution(const PrimitiveSet& prims);
     bool cell_overlaps(const PrimitiveSet& prims, uint32_t prim, uint32_t x, uint32_t y,
                        uint32_t z) const;

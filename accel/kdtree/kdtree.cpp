@@ -3,21 +3,15 @@
 /// and on doing that in O(N log N)"), traversed front to back with a tmin/tmax stack (Wald's
 /// thesis 2004, Havran's TA_B^rec). Robustness scheme: see README.md.
 #include "accel/api/registry.h"
-#include "accel/api/traversal_leaf.h"
-#include "accel/api/traversal_stack.h"
+#include "accel/common/split_tree.h"
 #include "core/errors.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <sstream>
 #include <vector>
 
 namespace accelbench {
 namespace {
-
-constexpr int kMaxDepthLimit = 60;
-constexpr int kStackSize = kMaxDepthLimit + 4;
 
 /// Compact 8-byte node after pbrt: an interior node keeps its split position and axis, its
 /// below child is the next node and its above child index sits in the high bits; a leaf keeps
@@ -31,6 +25,7 @@ struct KdNode {
 
     bool leaf() const { return (bits & 3u) == 3u; }
     int axis() const { return int(bits & 3u); }
+    uint32_t first_ref() const { return prim_offset; }
     uint32_t payload() const { return bits >> 2; }
 };
 static_assert(sizeof(KdNode) == 8);
@@ -142,42 +137,25 @@ inline double box_area(const Bounds3f& b) {
     return 2.0 * (ex * ey + ey * ez + ez * ex);
 }
 
-class KdTreeAccel final : public Accelerator {
+class KdTreeAccel final : public SplitTreeAccelerator<KdTreeAccel, KdNode> {
 public:
     explicit KdTreeAccel(const Params& p) {
         m_ct = p.real("ct", 0.0, 1e9);
         m_ci = p.real("ci", 1e-9, 1e9);
-        m_max_depth_param = int(p.integer("max_depth", 0, kMaxDepthLimit));
+        m_max_depth_param = int(p.integer("max_depth", 0, kSplitTreeMaxDepth));
         m_leaf_size = uint32_t(p.integer("leaf_size", 1, 1 << 24));
         m_empty_bonus = p.real("empty_bonus", 1e-6, 1.0);
         m_max_mb = p.real("max_mb", 1e-6, 1e9);
     }
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
-        m_prims = &prims;
-        m_nodes.clear();
-        m_indices.clear();
-        m_leaf.clear();
-        m_depth = 0;
-        m_leaves = m_empty_leaves = 0;
-        m_sah = 0.0;
-        m_bounds = prims.total_bounds();
-        const uint32_t n = uint32_t(prims.size());
-        m_scene_abs = 0.0f;
-        if (n) {
-            for (int a = 0; a < 3; ++a)
-                m_scene_abs =
-                    std::max({m_scene_abs, std::fabs(m_bounds.lo[a]), std::fabs(m_bounds.hi[a])});
-        }
+        const BuildClock clock;
         // Default cap 8 + log2 N, shallower than Havran's 8 + 1.3 log2 N: on the bunny and the
         // conference room the levels below it only multiplied references (5.0 -> 3.0 per
         // primitive), memory and build time, with the same steps and tests per ray (README).
-        m_max_depth =
-            m_max_depth_param > 0
-                ? m_max_depth_param
-                : std::min(kMaxDepthLimit, int(std::lround(8.0 + std::log2(std::max(1u, n)))));
-        m_max_bytes = m_max_mb * 1024.0 * 1024.0;
+        begin_build(prims, m_max_depth_param, 1.0);
+        m_empty_leaves = 0;
+        const uint32_t n = uint32_t(prims.size());
         m_root_area = box_area(m_bounds);
         m_side.assign(n, kBoth);
 
@@ -190,53 +168,20 @@ public:
         }
         std::sort(events.begin(), events.end(), event_less);
         build_node(m_bounds, ids, events, 0);
-        // Triangle copies for the leaf fast path, unless they would break the memory cap.
-        const bool copies =
-            double(bytes() + LeafRefs::copy_bytes(prims, m_indices.size())) <= m_max_bytes;
-        m_leaf.assign(prims, std::move(m_indices), copies);
-        m_indices.clear();
+        finish_build(prims);
         m_side.clear();
         m_side.shrink_to_fit();
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
-
-    bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
-        PreparedRay r(ray);
-        if (!r.valid || !m_prims || m_prims->empty()) return false;
-        const bool found = dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
-            return traverse<kS, false, kM>(r, &hit, stats);
-        });
-        if (found) ray.tmax = hit.t;
-        return found;
-    }
-
-    bool occluded(const Ray& ray, TraversalStats* stats) const override {
-        PreparedRay r(ray);
-        if (!r.valid || !m_prims || m_prims->empty()) return false;
-        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
-            return traverse<kS, true, kM>(r, nullptr, stats);
-        });
-    }
-
-    Bounds3f bounds() const override { return m_bounds; }
 
     AccelInfo info() const override {
-        AccelInfo info;
-        info.nodes = m_nodes.size();
-        info.leaves = m_leaves;
-        info.depth = uint32_t(m_depth);
-        info.refs_per_prim =
-            m_prims && !m_prims->empty() ? double(m_leaf.size()) / double(m_prims->size()) : 0.0;
-        info.sah_cost = m_sah;
-        info.bytes = bytes();
-        info.build_seconds = m_build_seconds;
+        AccelInfo info = tree_info();
         info.extra["empty_leaves"] = double(m_empty_leaves);
-        info.extra["max_depth"] = double(m_max_depth);
         return info;
     }
 
 private:
+    friend class SplitTreeAccelerator<KdTreeAccel, KdNode>;
     struct Split {
         double cost = kInf;
         float pos = 0.0f;
@@ -244,19 +189,7 @@ private:
         bool planar_left = false;
     };
 
-    uint64_t bytes() const {
-        return m_nodes.size() * sizeof(KdNode) + m_indices.size() * sizeof(uint32_t) +
-               m_leaf.bytes();
-    }
-
-    void check_memory() const {
-        if (double(bytes()) > m_max_bytes) {
-            std::ostringstream msg;
-            msg << "kdtree: build exceeds max_mb=" << m_max_mb << " (" << bytes()
-                << " bytes of nodes and references so far)";
-            throw UsageError(msg.str());
-        }
-    }
+    void check_memory() const { SplitTreeAccelerator::check_memory("kdtree"); }
 
     static void add_events(uint32_t prim, const Bounds3f& b, std::vector<Event>& out) {
         for (uint8_t a = 0; a < 3; ++a) {
@@ -447,10 +380,7 @@ private:
     }
 
     /// The node layout as traverse_split_tree sees it.
-    struct TreeView {
-        const KdNode* nodes;
-        bool is_leaf(uint32_t idx) const { return nodes[idx].leaf(); }
-        uint32_t above(uint32_t idx) const { return nodes[idx].payload(); }
+    struct TreeView : SplitTreeNodes<KdNode> {
         void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
             const int k = nodes[idx].axis();
             s_o = r.ray.origin[k] - nodes[idx].split;
@@ -458,63 +388,22 @@ private:
         }
     };
 
-    /// Front-to-back stack traversal over thickened cells (accel/api/traversal_stack.h).
-    template <bool kStats, bool kAny, LeafMode kMode>
-    bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
-        const StatsCounter<kStats> count{stats};
-        const float pad = split_tree_pad(r, m_scene_abs);
-        const Vec3f& o = r.ray.origin;
-        float tn = r.ray.tmin, tf = r.ray.tmax;
-        for (int a = 0; a < 3; ++a) {
-            clip_above(o[a] - m_bounds.lo[a], r.inv_dir[a], pad, tn, tf);
-            clip_below(o[a] - m_bounds.hi[a], r.inv_dir[a], pad, tn, tf);
-        }
-        if (!(tn <= tf)) return false;
-        bool found = false;
-        const bool stopped = traverse_split_tree<kStackSize>(
-            TreeView{m_nodes.data()}, r, pad, tn, tf, count, [&](uint32_t idx) {
-                const KdNode& leaf = m_nodes[idx];
-                const uint32_t n = leaf.payload();
-                if (n == 0) return false;
-                count.leaf();
-                const size_t first = leaf.prim_offset;
-                for (size_t k = first; k < first + n; ++k) {
-                    count.test();
-                    if constexpr (kAny) {
-                        if (m_leaf.occluded<kMode>(k, r)) return true;
-                    } else {
-                        found |= m_leaf.intersect<kMode>(k, r, *hit);
-                    }
-                }
-                return false;
-            });
-        return kAny ? stopped : found;
-    }
-
-    // Parameters.
-    double m_ct = 1.0, m_ci = 1.5, m_empty_bonus = 0.8, m_max_mb = 4096.0;
+    // Parameters (max_mb is the base's m_max_mb).
+    double m_ct = 1.0, m_ci = 1.5, m_empty_bonus = 0.8;
     int m_max_depth_param = 0;
     uint32_t m_leaf_size = 1;
 
-    // Build state and result.
-    const PrimitiveSet* m_prims = nullptr;
-    std::vector<KdNode> m_nodes;
-    std::vector<uint32_t> m_indices; ///< references during the build, then moved to m_leaf
-    LeafRefs m_leaf;
+    // Build state and result beyond the base's.
     std::vector<uint8_t> m_side;
-    Bounds3f m_bounds;
-    float m_scene_abs = 0.0f;
-    int m_max_depth = 0, m_depth = 0;
-    uint64_t m_leaves = 0, m_empty_leaves = 0;
-    double m_sah = 0.0, m_root_area = 0.0, m_max_bytes = 0.0, m_build_seconds = 0.0;
+    uint64_t m_empty_leaves = 0;
+    double m_root_area = 0.0;
 };
 
 } // namespace
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     KdTreeAccel, "kdtree",
-    "SAH kd-tree, O(N log N) event build with perfect splits (Wald & Havran 2006)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+    "SAH kd-tree, O(N log N) event build with perfect splits (Wald & Havran 2006)", kCapAll,
     {{"ct", "1", "traversal cost C_T of the SAH"},
      {"ci", "1.5", "intersection cost C_I of the SAH"},
      {"max_depth", "0", "depth cap; 0 = 8 + log2 N, at most 60"},

@@ -1,7 +1,6 @@
 /// `linear`: every primitive tested for every ray. The reference all others are compared with.
 #include "accel/api/registry.h"
-
-#include <chrono>
+#include "accel/common/build.h"
 
 namespace accelbench {
 namespace {
@@ -11,11 +10,10 @@ public:
     explicit LinearAccel(const Params&) {}
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         m_prims = &prims;
         m_bounds = prims.total_bounds();
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
@@ -77,7 +75,6 @@ private:
 } // namespace
 
 ACCELBENCH_REGISTER_ACCELERATOR(LinearAccel, "linear",
-                                "every primitive tested for every ray; the reference",
-                                kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur, {});
+                                "every primitive tested for every ray; the reference", kCapAll, {});
 
 } // namespace accelbench

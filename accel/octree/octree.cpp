@@ -4,12 +4,14 @@
 /// zero direction components need no special octant. See README.md.
 #include "accel/api/registry.h"
 #include "accel/api/traversal_leaf.h"
-#include "accel/grid/triangle_box.h"
+#include "accel/common/build.h"
+#include "accel/common/leaf_accelerator.h"
+#include "accel/common/mailbox.h"
+#include "accel/common/triangle_box.h"
 
 #include "core/errors.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <vector>
@@ -55,20 +57,6 @@ inline Bounds3f child_box(const Bounds3f& b, const Vec3f& mid, int child) {
     return c;
 }
 
-/// Per-ray cache of tested primitive ids (on the stack; the accelerator stays const). Skipping
-/// a re-test never changes a result: tmax only shrinks between the two tests.
-struct Mailbox {
-    static constexpr uint32_t kSlots = 64;
-    uint32_t ids[kSlots];
-    Mailbox() { std::fill(ids, ids + kSlots, kNoPrimitive); }
-    bool seen(uint32_t prim) {
-        uint32_t& slot = ids[(prim * 2654435761u) >> 26];
-        if (slot == prim) return true;
-        slot = prim;
-        return false;
-    }
-};
-
 inline bool keep_walking(float t_exit, float tmax) {
     return !(t_exit > tmax * (1.0f + kSlack));
 }
@@ -81,7 +69,7 @@ double positive_real(const Params& p, const char* key) {
     return v;
 }
 
-class OctreeAccel final : public Accelerator {
+class OctreeAccel final : public LeafAccelerator<OctreeAccel> {
 public:
     explicit OctreeAccel(const Params& p) {
         m_max_depth = uint32_t(p.integer("max_depth", 0, 32));
@@ -90,7 +78,7 @@ public:
     }
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         m_prims = &prims;
         m_bounds = prims.total_bounds();
         m_nodes.clear();
@@ -143,40 +131,25 @@ public:
                              double(LeafRefs::copy_bytes(prims, m_build_refs.size()));
         m_leaf.assign(prims, std::move(m_build_refs), bytes <= m_cap_bytes);
         m_build_refs.clear();
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
 
-    bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
-        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
-            return query<kS, false, kM>(ray, &hit, stats);
-        });
-    }
-
-    bool occluded(const Ray& ray, TraversalStats* stats) const override {
-        Ray copy = ray;
-        return dispatch_leaf_mode(stats, m_leaf.mode(), [&]<bool kS, LeafMode kM>() {
-            return query<kS, true, kM>(copy, nullptr, stats);
-        });
-    }
+    bool ready() const { return !m_nodes.empty(); }
+    LeafMode leaf_mode() const { return m_leaf.mode(); }
 
     Bounds3f bounds() const override { return m_bounds; }
 
     AccelInfo info() const override {
-        AccelInfo info;
-        info.nodes = m_nodes.size();
-        info.leaves = m_leaves;
-        info.depth = m_depth;
+        AccelInfo info = leaf_info(m_nodes.size(), m_leaves, m_depth, m_leaf, m_prims,
+                                   sizeof(*this) + m_nodes.size() * sizeof(Node) + m_leaf.bytes(),
+                                   m_build_seconds);
         info.extra["empty_leaves"] = double(m_empty_leaves);
         info.extra["largest_leaf"] = double(m_largest_leaf);
-        info.refs_per_prim =
-            m_prims && !m_prims->empty() ? double(m_leaf.size()) / double(m_prims->size()) : 0.0;
-        info.bytes = sizeof(*this) + m_nodes.size() * sizeof(Node) + m_leaf.bytes();
-        info.build_seconds = m_build_seconds;
         return info;
     }
 
 private:
+    friend class LeafAccelerator<OctreeAccel>;
     void check_memory() const {
         const double bytes =
             double(m_nodes.size()) * sizeof(Node) + double(m_build_refs.size()) * 4;
@@ -274,9 +247,7 @@ private:
     }
 
     template <bool kStats, bool kAny, LeafMode kMode>
-    bool query(Ray& ray, Hit* hit, TraversalStats* stats) const {
-        PreparedRay r(ray);
-        if (!r.valid || m_nodes.empty()) return false;
+    bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
         float t0, t1;
         if (!root_interval(r, t0, t1)) return false;
         const StatsCounter<kStats> count{stats};
@@ -285,7 +256,6 @@ private:
         // Start slightly early so a hit just before the computed entry is not cut off.
         visit<kStats, kAny, kMode>(0, m_root, t0 * (1.0f - kSlack), t1, r, hit, mailbox, count,
                                    found);
-        if (!kAny && found) ray.tmax = hit->t;
         return found;
     }
 
@@ -367,8 +337,7 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     OctreeAccel, "octree",
-    "adaptive octree, parametric front-to-back traversal (Revelles, Urena, Lastra 2000)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+    "adaptive octree, parametric front-to-back traversal (Revelles, Urena, Lastra 2000)", kCapAll,
     {{"max_depth", "16", "maximum depth (root = 0), in [0, 32]"},
      {"leaf_size", "8", "a node with at most this many primitives becomes a leaf"},
      {"max_mb", "4096", "memory cap in MB; a larger build throws"}});

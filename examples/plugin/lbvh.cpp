@@ -12,9 +12,9 @@
 /// `linear`.
 #include "accel/api/prune_window.h"
 #include "accel/api/registry.h"
+#include "accel/common/build.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -44,7 +44,7 @@ public:
     explicit LbvhAccel(const Params& p) : m_leaf_size(uint32_t(p.integer("leaf_size", 1, 64))) {}
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         m_prims = &prims;
         m_nodes.clear();
         m_order.clear();
@@ -74,8 +74,7 @@ public:
             build_range(sorted, 0, n, 1);
             m_scene_scale = max_abs_coordinate(m_nodes[0].box);
         }
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {

@@ -1,5 +1,6 @@
 #pragma once
-/// Conservative triangle-box overlap test shared by `grid` (insert=exact) and `octree`.
+/// Conservative triangle-box overlap test, for accelerators that insert triangles into boxes
+/// (`grid` with insert=exact, `octree`).
 #include "core/primitive_set.h"
 
 #include <algorithm>
