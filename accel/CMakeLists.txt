@@ -1,16 +1,18 @@
-add_library(accelbench_accel_api STATIC api/registry.cpp api/compare.cpp api/plugin.cpp)
+add_library(accelbench_accel_api STATIC api/registry.cpp api/plugin.cpp)
 target_link_libraries(accelbench_accel_api PUBLIC accelbench_core PRIVATE ${CMAKE_DL_LIBS})
 
 # api/ is the interface plugins build against, common/ the shared skeleton of accelerators
-# (header-only). Every other sub-folder with a CMakeLists.txt is an accelerator: adding one
-# edits no list here.
+# (header-only), conformance/ the kit every accelerator is checked with (the hit rules, the
+# suite, the hard cases). Every other sub-folder with a CMakeLists.txt is an accelerator:
+# adding one edits no list here.
+add_subdirectory(conformance)
 # ACCELBENCH_ACCELS (a ;-list of folder names) restricts the set, for quick partial builds.
 set(ACCELBENCH_ACCELS "" CACHE STRING "Only build these accelerator folders (empty: all)")
 file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
      ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT children)
 foreach(child IN LISTS children)
-  if(NOT child MATCHES "^(api|common)$" AND IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
+  if(NOT child MATCHES "^(api|common|conformance)$" AND IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
      AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
     if(ACCELBENCH_ACCELS AND NOT child IN_LIST ACCELBENCH_ACCELS)
       continue()

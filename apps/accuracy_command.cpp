@@ -1,7 +1,7 @@
 /// `accelbench accuracy`: sweep the accuracy knobs (triangle test, sphere test, box test,
 /// secondary-ray origin) and measure, for each value, its error on constructed probes and on the
 /// given scenes, and its time relative to the default setting in the same run.
-#include "accel/api/compare.h"
+#include "accel/conformance/compare.h"
 #include "apps/accuracy_sweep.h"
 #include "apps/app.h"
 #include "apps/commands.h"

@@ -1,9 +1,9 @@
 /// `accelbench conformance`: the conformance suite and the hard cases (the conformance library,
-/// tests/conformance/) run per accelerator, for example on a plugin, without the tests built.
+/// accel/conformance/) run per accelerator, for example on a plugin, without the tests built.
 #include "accel/api/plugin.h"
 #include "apps/app.h"
 #include "apps/commands.h"
-#include "tests/conformance/conformance.h"
+#include "accel/conformance/conformance.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,5 +1,5 @@
 /// `accelbench crosscheck`: every accelerator's hits against the reference, ray by ray.
-#include "accel/api/compare.h"
+#include "accel/conformance/compare.h"
 #include "apps/app.h"
 #include "apps/commands.h"
 #include "core/errors.h"

@@ -1,8 +1,24 @@
+execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse --short HEAD
+                OUTPUT_VARIABLE ACCELBENCH_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT ACCELBENCH_GIT_REVISION)
+  set(ACCELBENCH_GIT_REVISION unknown)
+endif()
+string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
+
+# What every experiment shares (building an accelerator for a scene, result files, provenance).
+add_library(accelbench_experiment STATIC experiment.cpp)
+target_link_libraries(accelbench_experiment PUBLIC accelbench_accel_api nlohmann_json::nlohmann_json)
+target_compile_definitions(accelbench_experiment PRIVATE
+  ACCELBENCH_GIT_REVISION="${ACCELBENCH_GIT_REVISION}"
+  ACCELBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ACCELBENCH_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}} -ffp-contract=off")
+
 # The benchmark matrix runner (used by `accelbench bench` and `accelbench report`).
 add_library(accelbench_bench_matrix STATIC matrix.cpp statistics.cpp)
 target_link_libraries(accelbench_bench_matrix
-  PUBLIC accelbench_accel_api
-  PRIVATE accelbench_app_support accelbench_loaders accelbench_integrators benchmark::benchmark
+  PUBLIC accelbench_accel_api accelbench_conformance
+  PRIVATE accelbench_experiment accelbench_loaders accelbench_integrators benchmark::benchmark
           nlohmann_json::nlohmann_json TBB::tbb)
 
 # Micro-benchmarks of the intersection kernels and their accuracy variants.

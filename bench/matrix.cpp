@@ -2,8 +2,8 @@
 
 #include "bench/statistics.h"
 
-#include "accel/api/compare.h"
-#include "apps/app.h"
+#include "accel/conformance/compare.h"
+#include "bench/experiment.h"
 #include "core/errors.h"
 #include "core/image.h"
 #include "core/loaders/load.h"
@@ -429,7 +429,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     std::vector<std::vector<RaySet>> ray_sets;
     std::vector<std::unique_ptr<Pair>> pairs;
     json meta;
-    meta["provenance"] = app::provenance();
+    meta["provenance"] = provenance();
     meta["config"] = {{"accels", cfg.accels},
                       {"ray_classes", cfg.ray_classes},
                       {"rays_per_class", cfg.rays_per_class},
@@ -448,8 +448,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                       {"work_budget", cfg.work_budget},
                       {"min_capped_rays", kMinCappedRays},
                       {"test_weight", kTestWeight}};
-    meta["config"]["triangle_test"] =
-        triangle_test_name(app::triangle_test_option(cfg.triangle_test));
+    meta["config"]["triangle_test"] = triangle_test_name(triangle_test_option(cfg.triangle_test));
     if (!cfg.heatmap_dir.empty())
         meta["config"]["heatmaps"] = {{"size", cfg.heatmap_size}, {"budget", cfg.heatmap_budget}};
     const auto matrix_start = std::chrono::steady_clock::now();
@@ -487,12 +486,12 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
 
     for (const std::string& arg : run_scenes) {
         auto scene = std::make_unique<Scene>(load_scene(arg));
-        scene->prims.set_triangle_test(app::triangle_test_option(cfg.triangle_test));
+        scene->prims.set_triangle_test(triangle_test_option(cfg.triangle_test));
         for (const auto& w : scene->warnings) std::cerr << "accelbench: warning: " << w << "\n";
         const std::string sname = bench_scene_name(arg);
         // Rays are generated with the reference (shadow rays need the primary hits).
         const std::string ray_ref = Registry::instance().find("bvh") ? "bvh" : cfg.reference;
-        const AcceleratorInstance gen = app::build_accelerator(ray_ref, scene->prims);
+        const AcceleratorInstance gen = build_accelerator(ray_ref, scene->prims);
         std::vector<RaySet> sets =
             make_ray_sets(*scene, *gen.accel, cfg.ray_classes, cfg.rays_per_class, cfg.seed);
         // Reference records on the check sample of every class.
@@ -501,7 +500,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
         const Accelerator* ref_accel = gen.accel.get();
         if (cfg.reference != ray_ref) {
             ref_own = std::make_unique<AcceleratorInstance>(
-                app::build_accelerator(cfg.reference, scene->prims));
+                build_accelerator(cfg.reference, scene->prims));
             ref_accel = ref_own->accel.get();
         }
         std::vector<std::vector<HitRecord>> ref_records(sets.size());
@@ -538,8 +537,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
                     return o.substr(0, o.find(':')) == pair->name;
                 }) > 1)
                 pair->name = spec;
-            const uint32_t missing =
-                app::required_capabilities(scene->prims) & ~entry->capabilities;
+            const uint32_t missing = required_capabilities(scene->prims) & ~entry->capabilities;
             json jp = {{"scene", sname}, {"accel", pair->name}};
             if (const auto it = cfg.skip.find(pair->name); it != cfg.skip.end()) {
                 jp["skipped"] = it->second;
@@ -923,7 +921,7 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
     meta["timings"] = {{"setup_seconds", setup_seconds},
                        {"benchmark_seconds", seconds_since(matrix_start) - setup_seconds}};
     result["accelbench"] = meta;
-    app::write_json(out_path, result);
+    write_json(out_path, result);
     return failed_pairs;
 }
 

@@ -122,7 +122,7 @@ namespace detail {
 /// Watertight ray-triangle test (Woop, Benthin, Wald, JCGT 2013), two-sided.
 /// u and v are the barycentric weights of v1 and v2. Falls back to double precision for edge
 /// functions that are exactly zero, as the paper does. Contract relied on by the comparison
-/// rules (accel/api/compare.cpp): a false return with a finite `out.t` means the hit was
+/// rules (accel/conformance/compare.cpp): a false return with a finite `out.t` means the hit was
 /// computed (t, u, v written) and declined only because t does not exceed its error bound.
 [[gnu::always_inline]] inline bool intersect_triangle_watertight(const PreparedRay& r,
                                                                  const Vec3f& v0, const Vec3f& v1,

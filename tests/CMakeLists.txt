@@ -6,7 +6,7 @@ target_link_libraries(accelbench_catch_main PUBLIC Catch2::Catch2)
 file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(accelbench_test_support STATIC ${support_sources})
 target_include_directories(accelbench_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# hard_case_scenes.* live in the conformance library (tests/conformance/), which the
+# hard_case_scenes.* live in the conformance library (accel/conformance/), which the
 # `accelbench conformance` command shares with these tests.
 target_link_libraries(accelbench_test_support PUBLIC accelbench_accel_api accelbench_conformance
                       Catch2::Catch2)

@@ -17,7 +17,7 @@
 #include <sstream>
 
 #if defined(ACCELBENCH_HAVE_CGAL_AABB)
-#include "accel/cgal_aabb/referee.h"
+#include "accel/conformance/referee.h"
 #endif
 
 using namespace accelbench;

@@ -6,7 +6,7 @@
 #include "support/soup.h"
 #include "support/test_support.h"
 
-#include "accel/api/compare.h"
+#include "accel/conformance/compare.h"
 #include "core/errors.h"
 
 #include <catch2/catch.hpp>

@@ -1,8 +1,8 @@
 /// Conformance suite: the hit contract, checked for every registered accelerator against
-/// `linear` with the rules of accel/api/compare.h. New accelerators join by registering.
-/// The checks live in the conformance library (tests/conformance/conformance_cases.cpp), which
+/// `linear` with the rules of accel/conformance/compare.h. New accelerators join by registering.
+/// The checks live in the conformance library (accel/conformance/conformance_cases.cpp), which
 /// `accelbench conformance` also runs (on plugins too); each TEST_CASE here runs one of them.
-#include "tests/conformance/catch_adapter.h"
+#include "support/catch_adapter.h"
 
 using accelbench::conformance::run_in_catch;
 

@@ -1,10 +1,10 @@
 /// The hard cases of /work/shared/design/HARD_CASES.md that concern accelerators and kernels
 /// (1-19, 24-36; 20-23 and 37 belong to the integrator, 33 only in its accelerator part), run
 /// against every registered accelerator. Own accelerators must equal `linear` bit for bit;
-/// baselines are held to the tolerance rules of accel/api/compare.h. The checks (and the sizing
-/// notes) live in the conformance library (tests/conformance/hard_cases.cpp), which
+/// baselines are held to the tolerance rules of accel/conformance/compare.h. The checks (and the sizing
+/// notes) live in the conformance library (accel/conformance/hard_cases.cpp), which
 /// `accelbench conformance` also runs on plugins; each TEST_CASE here runs one of them.
-#include "tests/conformance/catch_adapter.h"
+#include "support/catch_adapter.h"
 
 using accelbench::conformance::run_in_catch;
 

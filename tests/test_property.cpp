@@ -2,7 +2,7 @@
 /// accelerator against `linear`. Own accelerators must be bit-identical to linear (prim, t, u, v,
 /// occluded, and the accelerator contract of support/compare.h); baselines (Embree, CGAL) are
 /// held, on every ray family, to the cross-check's classified comparison (compare_records of
-/// accel/api/compare.h with the exact referee), and every unexplained difference fails.
+/// accel/conformance/compare.h with the exact referee), and every unexplained difference fails.
 ///
 /// Scene families: triangle soups; soups with degenerate (collinear, point) and duplicated
 /// triangles; flat axis-aligned sheets (including a scene whose bounds have zero thickness);
@@ -579,7 +579,7 @@ TEST_CASE("property: every accelerator equals linear on random scenes and rays",
                     continue;
                 }
                 // Baselines on every family, by the cross-check's classified comparison
-                // (compare_records: accel/api/compare.h rules and the exact referee): a
+                // (compare_records: accel/conformance/compare.h rules and the exact referee): a
                 // classified difference is reported, an unexplained one fails. Judged per
                 // family, so that a failure names its family.
                 for (size_t f = 0; f < sets.families.size(); ++f) {

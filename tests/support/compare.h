@@ -7,10 +7,10 @@
 /// miss, on t within a tolerance, and may report another primitive only where both primitives
 /// contain the hit point (an edge or vertex tie). Differences that HARD_CASES.md tolerates for
 /// baselines (tie, grazing, near-origin, a miss next to an edge) are classified, not failures.
-#include "accel/api/compare.h"
 #include "accel/api/registry.h"
+#include "accel/conformance/compare.h"
+#include "accel/conformance/conformance.h"
 #include "core/primitive_set.h"
-#include "tests/conformance/conformance.h"
 
 #include <functional>
 #include <map>
@@ -19,7 +19,7 @@
 
 namespace accelbench::test {
 
-using accelbench::same_bits; // float and Hit overloads live in accel/api/compare.h
+using accelbench::same_bits; // float and Hit overloads live in accel/conformance/compare.h
 // Tracing and checking are the conformance library's (shared with `accelbench conformance`);
 // only the helpers that report through Catch2 live here.
 using conformance::check_rays;

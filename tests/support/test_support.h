@@ -1,9 +1,9 @@
 #pragma once
 /// Shared helpers for the tests: running the CLI, hex-float printing, sizing heavy cases.
 #include "accel/api/registry.h"
+#include "accel/conformance/conformance.h"
 #include "core/primitive_set.h"
 #include "core/scene.h"
-#include "tests/conformance/conformance.h"
 
 #include <string>
 #include <vector>

@@ -1,8 +1,6 @@
 /// Exact referee on CGAL's Exact_predicates_exact_constructions_kernel (lazy exact rationals):
 /// float inputs convert to it without error, so every answer here is exact.
-#include "accel/cgal_aabb/referee.h"
-
-#include "accel/api/compare.h"
+#include "accel/conformance/referee.h"
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/intersections.h>
@@ -100,10 +98,5 @@ double exact_ray_triangle_t(const Ray& ray, const TriangleData& tri) {
     const Vector d = vector(ray.direction);
     return CGAL::to_double(((c.nearest - point(ray.origin)) * d) / (d * d));
 }
-
-// The cross-check's comparison rules (accel/api/compare.h) use this referee when CGAL is built.
-namespace {
-const bool kRefereeInstalled = (set_exact_triangle_referee(&exact_ray_hits_triangle), true);
-} // namespace
 
 } // namespace accelbench

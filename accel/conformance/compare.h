@@ -83,8 +83,7 @@ Comparison compare_records(const PrimitiveSet& prims, const Ray& ray, const HitR
 
 /// An exact ray-triangle predicate: does the ray segment [tmin, tmax] meet the triangle?
 using ExactTriangleReferee = bool (*)(const Ray& ray, const TriangleData& tri);
-/// The referee the CGAL baseline installs at start-up (nullptr without CGAL).
+/// The exact referee (accel/conformance/referee.h) where CGAL is built, else nullptr.
 ExactTriangleReferee exact_triangle_referee();
-void set_exact_triangle_referee(ExactTriangleReferee referee);
 
 } // namespace accelbench

@@ -1,5 +1,5 @@
 /// The conformance library's runner and helpers (see conformance.h).
-#include "tests/conformance/conformance.h"
+#include "accel/conformance/conformance.h"
 
 #include "core/errors.h"
 

@@ -2,7 +2,7 @@
 /// Runs a case of the conformance library inside a Catch2 TEST_CASE over every registered
 /// accelerator, and turns what it recorded into Catch2 assertions and warnings. Include only
 /// from Catch2 test files.
-#include "tests/conformance/conformance.h"
+#include "accel/conformance/conformance.h"
 
 #include <catch2/catch.hpp>
 

@@ -1,7 +1,7 @@
 /// The hard cases of /work/shared/design/HARD_CASES.md that concern accelerators and kernels
 /// (1-19, 24-36; 20-23 and 37 belong to the integrator, 33 only in its accelerator part), run
 /// against every registered accelerator. Own accelerators must equal `linear` bit for bit;
-/// baselines are held to the tolerance rules of accel/api/compare.h. Moved here from
+/// baselines are held to the tolerance rules of accel/conformance/compare.h. Moved here from
 /// tests/test_hard_cases.cpp (which runs them under Catch2) for `accelbench conformance`.
 ///
 /// Sizing: linear is O(N) per ray, so the large meshes of cases 3 and 4 use a coarser
@@ -10,8 +10,8 @@
 /// ACCELBENCH_TEST_SCALE=5 and 20; by default the file stays well under a minute in Release
 /// with the seven own accelerators, so that ASan runs fit CTest's timeout. Timing bounds of the
 /// table are not asserted: the hidden [.timing] test prints the ratios.
-#include "tests/conformance/check_macros.h"
-#include "tests/conformance/hard_case_scenes.h"
+#include "accel/conformance/check_macros.h"
+#include "accel/conformance/hard_case_scenes.h"
 
 #include <tbb/task_arena.h>
 

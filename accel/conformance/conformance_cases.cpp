@@ -1,9 +1,9 @@
 /// Conformance suite: the hit contract, checked for every accelerator under test against
-/// `linear` with the rules of accel/api/compare.h. New accelerators join by registering.
+/// `linear` with the rules of accel/conformance/compare.h. New accelerators join by registering.
 /// Moved here from tests/test_conformance.cpp (which runs these cases under Catch2) so that
 /// `accelbench conformance` can run them on a plugin without the tests being built.
-#include "tests/conformance/check_macros.h"
-#include "tests/conformance/hard_case_scenes.h"
+#include "accel/conformance/check_macros.h"
+#include "accel/conformance/hard_case_scenes.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tests/conformance/hard_case_scenes.h"
+#include "accel/conformance/hard_case_scenes.h"
 
 #include <cmath>
 

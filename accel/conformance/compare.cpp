@@ -1,4 +1,7 @@
-#include "accel/api/compare.h"
+#include "accel/conformance/compare.h"
+#if defined(ACCELBENCH_HAVE_EXACT_REFEREE)
+#include "accel/conformance/referee.h"
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +13,13 @@ namespace accelbench {
 
 namespace {
 
-ExactTriangleReferee g_referee = nullptr;
+// The exact referee (referee.cpp, its own CGAL target) when CGAL is built; linked, not
+// installed at start-up.
+#if defined(ACCELBENCH_HAVE_EXACT_REFEREE)
+constexpr ExactTriangleReferee g_referee = &exact_ray_hits_triangle;
+#else
+constexpr ExactTriangleReferee g_referee = nullptr;
+#endif
 
 constexpr double kUlps = 64.0;               // t tolerance for baselines, in ulp of the magnitude
 constexpr double kDiagonalFraction = 1e-6;   // plus this fraction of the scene diagonal
@@ -178,9 +187,6 @@ bool out_of_baseline_range(const Ray& ray) {
 
 ExactTriangleReferee exact_triangle_referee() {
     return g_referee;
-}
-void set_exact_triangle_referee(ExactTriangleReferee referee) {
-    g_referee = referee;
 }
 
 bool same_bits(float a, float b) {

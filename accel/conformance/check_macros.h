@@ -2,7 +2,7 @@
 /// Catch2-like assertion macros for the case files of the conformance library ONLY (never include
 /// this next to catch2/catch.hpp). They record into the running case (conformance.h), so the
 /// case bodies read exactly like the Catch2 tests they came from.
-#include "tests/conformance/conformance.h"
+#include "accel/conformance/conformance.h"
 
 #define ACCELBENCH_CONF_CAT2(a, b) a##b
 #define ACCELBENCH_CONF_CAT(a, b) ACCELBENCH_CONF_CAT2(a, b)

@@ -7,8 +7,8 @@
 ///
 /// A case is written with Catch2-like macros (check_macros.h: CHECK, REQUIRE, INFO, WARN, ...)
 /// that record into the running case's context; run_case() returns what they recorded.
-#include "accel/api/compare.h"
 #include "accel/api/registry.h"
+#include "accel/conformance/compare.h"
 #include "core/primitive_set.h"
 
 #include <cstddef>
@@ -68,7 +68,7 @@ std::vector<std::string> accelerator_names(bool include_test_only = false);
 /// Build accelerator `spec` over `prims`.
 AcceleratorInstance build(const std::string& spec, const PrimitiveSet& prims);
 
-using accelbench::same_bits; // float and Hit overloads live in accel/api/compare.h
+using accelbench::same_bits; // float and Hit overloads live in accel/conformance/compare.h
 
 /// What one accelerator answered for one ray.
 struct TraceRecord {
@@ -97,8 +97,8 @@ struct CheckReport {
     std::string summary() const;
 };
 /// Check `accel` on `rays` against linear's records `reference`: the hit comparison of
-/// accel/api/compare.h plus the contract (return value == hit.valid(), ray.tmax == hit.t on a
-/// hit, ray untouched on a miss, hit untouched for invalid rays, occluded() == intersect(), same
+/// accel/conformance/compare.h plus the contract (return value == hit.valid(), ray.tmax == hit.t on
+/// a hit, ray untouched on a miss, hit untouched for invalid rays, occluded() == intersect(), same
 /// answer with and without a stats pointer).
 CheckReport check_rays(const Accelerator& accel, const PrimitiveSet& prims,
                        const std::vector<Ray>& rays, const std::vector<TraceRecord>& reference,

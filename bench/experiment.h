@@ -1,0 +1,37 @@
+#pragma once
+/// What every experiment (bench, crosscheck, accuracy, report) shares: building an accelerator
+/// for a scene, the triangle-test choice, result files and their provenance.
+#include "accel/api/registry.h"
+#include "core/scene.h"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace accelbench {
+
+/// The default accelerator for render/trace when --accel is not given.
+std::string default_accel();
+
+/// Build `spec` over the scene's primitives; throws UsageError if the accelerator lacks a
+/// capability the scene needs.
+AcceleratorInstance build_accelerator(const std::string& spec, const PrimitiveSet& prims);
+
+/// The triangle test a --triangle-test value names (empty: watertight, the default).
+TriangleTest triangle_test_option(const std::string& value);
+
+/// Capabilities a primitive set needs.
+uint32_t required_capabilities(const PrimitiveSet& prims);
+
+/// Write JSON to a file (pretty-printed); throws UsageError when the file cannot be written.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+/// `rel` (a path relative to the source tree's root, e.g. "scenes/bunny.json") inside the source
+/// tree this program was built from (ACCELBENCH_SOURCE_DIR; "." when built without it), so the
+/// shipped scenes are found from any working directory.
+std::string source_file(const std::string& rel);
+
+/// Provenance common to every result file: program version, git revision, compiler, flags, CPU.
+nlohmann::json provenance();
+
+} // namespace accelbench
