@@ -1,9 +1,9 @@
 /// `accelbench conformance`: the conformance suite and the hard cases (the conformance library,
 /// accel/conformance/) run per accelerator, for example on a plugin, without the tests built.
 #include "accel/api/plugin.h"
+#include "accel/conformance/conformance.h"
 #include "apps/app.h"
 #include "apps/commands.h"
-#include "accel/conformance/conformance.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,13 +1,14 @@
 /// `accelbench report`: run the benchmark matrix, the cross-check, renders and heatmaps on a
 /// scene set (resuming from results already written), then draw the report with Python.
-#include "apps/accuracy_sweep.h"
 #include "apps/app.h"
 #include "apps/commands.h"
-#include "apps/report_effects.h"
+#include "bench/accuracy.h"
+#include "bench/effects.h"
 #include "bench/matrix.h"
 #include "core/errors.h"
 #include "core/image.h"
 #include "core/loaders/load.h"
+#include "crosscheck/crosscheck.h"
 #include "integrators/whitted.h"
 
 #include <chrono>

@@ -15,11 +15,18 @@ target_compile_definitions(accelbench_experiment PRIVATE
   ACCELBENCH_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}} -ffp-contract=off")
 
 # The benchmark matrix runner (used by `accelbench bench` and `accelbench report`).
-add_library(accelbench_bench_matrix STATIC matrix.cpp statistics.cpp)
+add_library(accelbench_bench_matrix STATIC matrix.cpp statistics.cpp merge.cpp)
 target_link_libraries(accelbench_bench_matrix
   PUBLIC accelbench_accel_api accelbench_conformance
   PRIVATE accelbench_experiment accelbench_loaders accelbench_integrators benchmark::benchmark
           nlohmann_json::nlohmann_json TBB::tbb)
+
+# The accuracy sweep and the effect costs (`accelbench accuracy`, the report's stages).
+add_library(accelbench_bench_studies STATIC accuracy.cpp effects.cpp)
+target_link_libraries(accelbench_bench_studies
+  PUBLIC nlohmann_json::nlohmann_json
+  PRIVATE accelbench_experiment accelbench_bench_matrix accelbench_conformance accelbench_loaders
+          accelbench_integrators accelbench_scene_generators TBB::tbb)
 
 # Micro-benchmarks of the intersection kernels and their accuracy variants.
 if(ACCELBENCH_BUILD_BENCH)

@@ -2,9 +2,9 @@
 /// rendered with all its effects and with one effect forced off (RenderOptions::disable, the
 /// semantics of `render --disable-effect`). Motion blur: the bunny plus seeded spheres, built
 /// static and moving, traced with the same rays by every accelerator that supports motion.
-#include "apps/report_effects.h"
+#include "bench/effects.h"
 
-#include "apps/app.h"
+#include "bench/experiment.h"
 #include "bench/matrix.h"
 #include "core/errors.h"
 #include "core/loaders/load.h"
@@ -21,7 +21,7 @@
 #include <optional>
 #include <ostream>
 
-namespace accelbench::app {
+namespace accelbench {
 
 using nlohmann::json;
 
@@ -413,4 +413,4 @@ json run_effect_costs(const EffectCostArgs& args, std::ostream& log) {
     return out;
 }
 
-} // namespace accelbench::app
+} // namespace accelbench

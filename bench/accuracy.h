@@ -1,6 +1,6 @@
 #pragma once
-/// `accelbench accuracy`: the accuracy knobs swept side by side, each one's error and time.
-/// JSON keys are documented in docs/accuracy.md.
+/// The accuracy sweep (`accelbench accuracy`): the accuracy knobs side by side, each one's error
+/// and time. JSON keys are documented in docs/accuracy.md.
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace accelbench::app {
+namespace accelbench {
 
 /// Options of `accelbench accuracy`.
 struct AccuracyArgs {
@@ -28,4 +28,4 @@ nlohmann::json run_accuracy(const AccuracyArgs& args, std::ostream& log);
 /// unless `quick`), found in the source tree, and a ray count that keeps --quick short.
 AccuracyArgs report_accuracy_args(bool quick);
 
-} // namespace accelbench::app
+} // namespace accelbench

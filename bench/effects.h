@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace accelbench::app {
+namespace accelbench {
 
 /// Options of the effect-cost stage of `accelbench report`.
 struct EffectCostArgs {
@@ -29,4 +29,4 @@ struct EffectCostArgs {
 /// reports/report_effects.py).
 nlohmann::json run_effect_costs(const EffectCostArgs& args, std::ostream& log);
 
-} // namespace accelbench::app
+} // namespace accelbench
