@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdlib>
+#include <iostream>
 
 namespace accelbench::app {
 
@@ -39,6 +40,10 @@ void load_plugins() {
     if (const char* dirs = std::getenv("ACCELBENCH_PLUGIN_PATH"); dirs && *dirs)
         load_plugin_path(dirs);
     for (const std::string& path : plugin_paths()) load_plugin(path);
+}
+
+void print_warnings(const Scene& scene) {
+    for (const auto& w : scene.warnings) std::cerr << "accelbench: warning: " << w << "\n";
 }
 
 } // namespace accelbench::app

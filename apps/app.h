@@ -26,4 +26,7 @@ void add_plugin_option(CLI::App& cli);
 /// `--plugin`; call after parsing, before running a command. Throws PluginError (exit 2).
 void load_plugins();
 
+/// Print the scene loader's warnings to stderr, one line each.
+void print_warnings(const Scene& scene);
+
 } // namespace accelbench::app
