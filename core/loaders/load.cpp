@@ -6,6 +6,7 @@
 #include "core/loaders/text.h"
 #include "scenes/generators/procedural.h"
 #include "scenes/generators/spd.h"
+#include "scenes/generators/stadium.h"
 
 #include <algorithm>
 
@@ -71,6 +72,13 @@ Scene load_spd(const std::string& spec, const LoadOptions& options) {
 Scene load_scene(const std::string& arg, const LoadOptions& options) {
     using namespace loader;
     if (arg.rfind("spd:", 0) == 0) return load_spd(arg, options);
+    if (arg.rfind("stadium:", 0) == 0) {
+        try {
+            return generate_stadium(arg);
+        } catch (const UsageError& e) {
+            throw InputError(arg, 0, e.what());
+        }
+    }
     if (arg.rfind("soup:", 0) == 0 || arg.rfind("sphere:", 0) == 0) {
         Scene scene;
         try {
