@@ -22,9 +22,15 @@ namespace {
 /// Relative slack on t for pruning and stopping (see accel/grid: same reasoning). Extra nodes
 /// cost time only; results never depend on it.
 constexpr float kSlack = 1.0f / 4096.0f;
-/// Insertion margin relative to the scene's size/magnitude (covers near-corner crossings whose
-/// computed order differs from the exact one).
+/// Insertion margin relative to the magnitude of the coordinates involved (covers near-corner
+/// crossings whose computed order differs from the exact one): per primitive and node, of the
+/// larger of the node box's and the primitive box's largest |coordinate| (both enter the
+/// rounding of a crossing time and of a hit), so a dense cluster far from a huge primitive
+/// (teapot in a stadium) gets the margin of its own magnitude, not the scene's.
 constexpr double kMarginScale = 1.0 / 262144.0; // 2^-18
+/// Levels of the automatic depth cap beyond log2(root side / median primitive extent).
+constexpr uint32_t kAutoDepthExtra = 6;
+constexpr uint32_t kMinAutoDepth = 16, kMaxDepth = 32;
 /// A split whose children hold more than this many references per parent reference is
 /// refused (duplicated or huge primitives: splitting only multiplies them).
 constexpr size_t kMaxRefGrowth = 4;
@@ -61,6 +67,13 @@ inline bool keep_walking(float t_exit, float tmax) {
     return !(t_exit > tmax * (1.0f + kSlack));
 }
 
+/// Largest |coordinate| of a box (0 for an empty one).
+inline float box_magnitude(const Bounds3f& b) {
+    float m = 0.0f;
+    for (int a = 0; a < 3; ++a) m = std::max({m, std::fabs(b.lo[a]), std::fabs(b.hi[a])});
+    return m;
+}
+
 double positive_real(const Params& p, const char* key) {
     const double v = p.real(key, -1e300, 1e300);
     if (!(v > 0.0))
@@ -72,7 +85,8 @@ double positive_real(const Params& p, const char* key) {
 class OctreeAccel final : public LeafAccelerator<OctreeAccel> {
 public:
     explicit OctreeAccel(const Params& p) {
-        m_max_depth = uint32_t(p.integer("max_depth", 0, 32));
+        m_auto_depth = p.text("max_depth") == "auto";
+        if (!m_auto_depth) m_max_depth = uint32_t(p.integer("max_depth", 0, kMaxDepth));
         m_leaf_size = size_t(p.integer("leaf_size", 1, 1L << 24));
         m_max_mb = positive_real(p, "max_mb");
     }
@@ -119,7 +133,10 @@ public:
                 m_root.hi[a] = std::max(m_bounds.hi[a], center[a] + 0.5f * side);
             }
         }
-        m_margin = float(double(std::max(magnitude, side)) * kMarginScale);
+        // Floor of the margin: 2^-18 of the root side times 2^-20 (float-range safety for a
+        // scene of tiny coordinates); the margin proper is per primitive and node.
+        m_min_margin = double(side) * kMarginScale * 0x1p-20;
+        if (m_auto_depth) m_max_depth = auto_depth(prims, side);
         m_cap_bytes = m_max_mb * 1048576.0;
         std::vector<uint32_t> all(prims.size());
         for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
@@ -173,9 +190,35 @@ private:
         check_memory();
     }
 
-    /// Conservative: true if triangle `prim` may touch `box` enlarged by the margin.
-    bool triangle_overlaps(uint32_t prim, const Bounds3f& box) const {
-        const double m = m_margin;
+    /// Depth cap `auto`: enough levels to shrink the root cube to the median primitive
+    /// extent, plus kAutoDepthExtra for the clusters below that, at least the old fixed 16.
+    /// Uniform meshes stop by leaf_size long before it; a tiny dense cluster in a huge scene
+    /// (teapot in a stadium) needs log2(scene / cluster) levels just to reach the cluster.
+    static uint32_t auto_depth(const PrimitiveSet& prims, float side) {
+        std::vector<float> ext;
+        const size_t n = prims.size(), step = std::max<size_t>(1, n / 4096);
+        for (size_t i = 0; i < n; i += step) {
+            const Vec3f e = prims.bounds(uint32_t(i)).extent();
+            const float m = std::max({e.x, e.y, e.z});
+            if (m > 0.0f && std::isfinite(m)) ext.push_back(m);
+        }
+        if (ext.empty() || !(side > 0.0f) || !std::isfinite(side)) return kMinAutoDepth;
+        std::nth_element(ext.begin(), ext.begin() + ext.size() / 2, ext.end());
+        const double levels = std::ceil(std::log2(double(side) / double(ext[ext.size() / 2])));
+        return uint32_t(
+            std::clamp(levels + kAutoDepthExtra, double(kMinAutoDepth), double(kMaxDepth)));
+    }
+
+    /// Insertion margin of primitive `prim` into a node whose box has largest |coordinate|
+    /// `box_mag` (see kMarginScale).
+    double margin(uint32_t prim, float box_mag) const {
+        return std::max(m_min_margin,
+                        double(std::max(box_mag, box_magnitude(m_prims->bounds(prim)))) *
+                            kMarginScale);
+    }
+
+    /// Conservative: true if triangle `prim` may touch `box` enlarged by margin `m`.
+    bool triangle_overlaps(uint32_t prim, const Bounds3f& box, double m) const {
         const Vec3d lo = Vec3d(box.lo) - Vec3d(m), hi = Vec3d(box.hi) + Vec3d(m);
         return triangle_box_overlap(m_prims->triangle(prim), lo, hi);
     }
@@ -185,15 +228,18 @@ private:
         m_depth = std::max(m_depth, depth);
         if (items.size() <= m_leaf_size || depth >= m_max_depth) return make_leaf(node, items);
         const Vec3f mid = split_point(box);
+        const float box_mag = box_magnitude(box);
         std::vector<uint32_t> lists[8];
         for (uint32_t prim : items) {
             // The primitive's box clipped to the node, enlarged by the margin, against the
             // two halves on each axis (closed: touching a mid plane means both sides).
             const Bounds3f& b = m_prims->bounds(prim);
+            const double m = margin(prim, box_mag);
+            const float mf = float(m) * (1.0f + 0x1p-20f); // never below the double margin
             int lower = 0, upper = 0;
             for (int a = 0; a < 3; ++a) {
-                if (b.lo[a] - m_margin <= mid[a]) lower |= 1 << a;
-                if (b.hi[a] + m_margin >= mid[a]) upper |= 1 << a;
+                if (b.lo[a] - mf <= mid[a]) lower |= 1 << a;
+                if (b.hi[a] + mf >= mid[a]) upper |= 1 << a;
             }
             const bool exact = m_prims->kind(prim) == PrimKind::Triangle;
             for (int c = 0; c < 8; ++c) {
@@ -202,7 +248,7 @@ private:
                 // enlarged by the margin (as grid:insert=exact): a long slanted triangle no
                 // longer goes to every child its box touches. Conservative, so no child that
                 // the triangle touches loses it.
-                if (exact && !triangle_overlaps(prim, child_box(box, mid, c))) continue;
+                if (exact && !triangle_overlaps(prim, child_box(box, mid, c), m)) continue;
                 lists[c].push_back(prim);
             }
         }
@@ -316,14 +362,15 @@ private:
         }
     }
 
-    uint32_t m_max_depth = 16;
+    bool m_auto_depth = true;
+    uint32_t m_max_depth = kMinAutoDepth;
     size_t m_leaf_size = 8;
     double m_max_mb = 4096.0;
 
     const PrimitiveSet* m_prims = nullptr;
     Bounds3f m_bounds;
     Bounds3f m_root;
-    float m_margin = 0.0f;
+    double m_min_margin = 0.0;
     double m_cap_bytes = 0.0;
     std::vector<Node> m_nodes;
     std::vector<uint32_t> m_build_refs; ///< references during the build, then moved to m_leaf
@@ -338,7 +385,9 @@ private:
 ACCELBENCH_REGISTER_ACCELERATOR(
     OctreeAccel, "octree",
     "adaptive octree, parametric front-to-back traversal (Revelles, Urena, Lastra 2000)", kCapAll,
-    {{"max_depth", "16", "maximum depth (root = 0), in [0, 32]"},
+    {{"max_depth", "auto",
+      "maximum depth (root = 0), in [0, 32], or auto: 6 + log2(root side / median primitive "
+      "extent), in [16, 32]"},
      {"leaf_size", "8", "a node with at most this many primitives becomes a leaf"},
      {"max_mb", "4096", "memory cap in MB; a larger build throws"}});
 
