@@ -33,6 +33,8 @@ static_assert(sizeof(KdNode) == 8);
 constexpr uint32_t kMaxPayload = (1u << 30) - 1;
 /// Local pads are at least this share of the scene's (2^-20: c <= 2^20 keeps s / c_inv finite).
 constexpr float kMinLocalShare = 0x1p-20f;
+/// A subtree gets its own pad only when its magnitude is below this share of the scene's.
+constexpr float kLocalPadShrink = 0x1p-8f;
 
 enum EventType : uint8_t { kEnd = 0, kPlanar = 1, kStart = 2 };
 
@@ -196,7 +198,11 @@ private:
         const float ray_abs = std::max(
             {std::fabs(r.ray.origin.x), std::fabs(r.ray.origin.y), std::fabs(r.ray.origin.z)});
         const float pad = split_tree_pad(r, m_scene_abs);
-        const TreeView view{{m_nodes.data()}, m_local_abs.data(), ray_abs, pad, m_scene_abs};
+        const TreeView view{{m_nodes.data()},
+                            m_local_pads ? m_local_abs.data() : nullptr,
+                            ray_abs,
+                            pad,
+                            m_scene_abs};
         return query_split_tree<kStats, kAny, kMode>(view, m_bounds, m_scene_abs, m_leaf, r, hit,
                                                      stats);
     }
@@ -214,6 +220,7 @@ private:
     void compute_local_magnitudes(const PrimitiveSet& prims) {
         // Nodes are in pre-order (children after their parent): one reverse pass.
         m_local_abs.assign(m_nodes.size(), 0.0f);
+        m_local_pads = false;
         const float floor_abs = m_scene_abs * kMinLocalShare;
         const bool huge_free = m_scene_abs < 0x1p100f; // else s / c_inv might overflow: no scaling
         for (size_t i = m_nodes.size(); i-- > 0;) {
@@ -230,8 +237,13 @@ private:
                     {m, std::fabs(node.split), m_local_abs[i + 1], m_local_abs[node.payload()]});
             }
             // Not finite (a primitive reaching infinity): the scene's pad, as before.
-            m_local_abs[i] = std::isfinite(m) && huge_free ? std::min(m, m_scene_abs) : m_scene_abs;
+            // Within 256x of the scene's: the scene's, so that scenes of one magnitude skip the
+            // scaling (a division per step) almost everywhere.
+            const bool small = std::isfinite(m) && huge_free && m < m_scene_abs * kLocalPadShrink;
+            m_local_abs[i] = small ? m : m_scene_abs;
+            m_local_pads |= small && !node.leaf(); // plane() reads inner nodes only
         }
+        if (!m_local_pads) std::vector<float>().swap(m_local_abs);
     }
     struct Split {
         double cost = kInf;
@@ -435,12 +447,13 @@ private:
     /// (and 1/c), so that (pad - c s) / (c rate) = (local pad - s) / rate: the walk's t bounds
     /// for the local pad, to a few ulps of rounding (far below the 128 ulps the pad holds).
     struct TreeView : SplitTreeNodes<KdNode> {
-        const float* local_abs;
+        const float* local_abs; ///< null: every node has the scene's pad
         float ray_abs, pad, scene_abs;
         void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
             const int k = nodes[idx].axis();
             s_o = r.ray.origin[k] - nodes[idx].split;
             inv = r.inv_dir[k];
+            if (!local_abs) return; // no subtree of a smaller magnitude: the scene's pad
             const float m = local_abs[idx];
             if (m < scene_abs && ray_abs < scene_abs) {
                 const float c_inv = std::max(ray_abs, m) / std::max(ray_abs, scene_abs); // <= 1
@@ -458,6 +471,7 @@ private:
     // Build state and result beyond the base's.
     std::vector<uint8_t> m_side;
     std::vector<float> m_local_abs; ///< per node: largest |coordinate| of its subtree
+    bool m_local_pads = false;      ///< some subtree has its own pad
     uint64_t m_empty_leaves = 0;
     double m_root_area = 0.0;
 };
