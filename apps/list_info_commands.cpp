@@ -4,7 +4,7 @@
 #include "apps/commands.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "core/rayfile.h"
 #include "integrators/effects.h"
 #include "integrators/whitted.h"

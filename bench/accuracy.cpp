@@ -7,7 +7,7 @@
 #include "accel/conformance/compare.h"
 #include "bench/experiment.h"
 #include "core/errors.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "core/offset.h"
 #include "integrators/random.h"
 #include "integrators/ray_classes.h"

@@ -7,7 +7,7 @@
 #include "bench/experiment.h"
 #include "bench/matrix.h"
 #include "core/errors.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "integrators/effects.h"
 #include "integrators/random.h"
 #include "integrators/ray_classes.h"

@@ -6,7 +6,7 @@
 #include "bench/experiment.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "integrators/ray_classes.h"
 #include "integrators/whitted.h"
 

@@ -17,10 +17,3 @@ add_dependencies(accelbench_core accelbench_image_oiio)
 target_compile_definitions(accelbench_core PRIVATE
   ACCELBENCH_IMAGE_MODULE_BUILD_PATH="$<TARGET_FILE:accelbench_image_oiio>")
 install(TARGETS accelbench_image_oiio LIBRARY DESTINATION lib/accelbench)
-
-# Loaders are their own target so that accelerators and their tests never depend on them.
-file(GLOB ACCELBENCH_LOADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/loaders/*.cpp)
-add_library(accelbench_loaders STATIC ${ACCELBENCH_LOADER_SOURCES})
-target_link_libraries(accelbench_loaders
-  PUBLIC accelbench_core
-  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB accelbench_scene_generators)

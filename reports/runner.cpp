@@ -9,7 +9,7 @@
 #include "bench/matrix.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "crosscheck/crosscheck.h"
 #include "integrators/whitted.h"
 

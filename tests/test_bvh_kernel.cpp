@@ -6,7 +6,7 @@
 
 #include "accel/api/registry.h"
 #include "core/intersect.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 
 #include <catch2/catch.hpp>
 

@@ -3,7 +3,7 @@
 // images with the effect forced off against the scene without it, thread independence, and
 // the shipped effect scenes on every accelerator.
 #include "core/errors.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "core/sampling.h"
 #include "integrators/effects.h"
 #include "integrators/whitted.h"

@@ -6,7 +6,7 @@
 #include "support/test_support.h"
 
 #include "core/exact.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "core/rayfile.h"
 
 #include <catch2/catch.hpp>

@@ -1,9 +1,10 @@
 // Scene loaders: every format on small hand-made files, every bad input of tests/data/bad/,
 // lenient mode, ear clipping, and the shipped scenes (with their cameras seeing the object).
 #include "core/errors.h"
-#include "core/loaders/builder.h"
-#include "core/loaders/load.h"
+#include "scenes/generators/registry.h"
 #include "scenes/generators/spd.h"
+#include "scenes/loaders/builder.h"
+#include "scenes/loaders/load.h"
 #include "support/test_support.h"
 
 #include <catch2/catch.hpp>
@@ -649,4 +650,29 @@ TEST_CASE("Shipped JSON scenes load and their cameras see the object", "[loaders
             }
         CHECK(double(hits) / total >= c.min_hit_fraction);
     }
+}
+
+TEST_CASE("Generators are found through their registration", "[loaders][generators]") {
+    const GeneratorRegistry& reg = GeneratorRegistry::instance();
+    for (const char* name : {"spd", "soup", "sphere", "stadium"}) {
+        INFO(name);
+        const GeneratorEntry* g = reg.find_spec(std::string(name) + ":1");
+        REQUIRE(g != nullptr);
+        CHECK(g->name == name);
+        CHECK(g->usage.rfind(std::string(name) + ":", 0) == 0);
+    }
+    CHECK(reg.find_spec("nonesuch:1") == nullptr);
+    CHECK(reg.find_spec("spd") == nullptr); // no ':' : a file name, not a spec
+    // load_scene goes through the registry; an unknown prefix lists every registered usage.
+    CHECK(load_scene("sphere:200").prims.size() > 0);
+    try {
+        load_scene("nonesuch:1");
+        FAIL("an unknown generator loaded");
+    } catch (const InputError& e) {
+        const std::string what = e.what();
+        for (const GeneratorEntry* g : reg.entries())
+            CHECK(what.find(g->usage) != std::string::npos);
+    }
+    // A bad spec of a registered generator is an InputError naming the spec.
+    CHECK_THROWS_AS(load_scene("sphere:abc"), InputError);
 }

@@ -2,7 +2,7 @@
 /// structures do on it: they must resolve the cluster (test few of its triangles per ray) and
 /// stay bit-identical to linear. Counts, not times.
 #include "core/errors.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/load.h"
 #include "support/compare.h"
 #include "support/test_support.h"
 

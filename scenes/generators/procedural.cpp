@@ -1,6 +1,7 @@
 #include "scenes/generators/procedural.h"
 
 #include "core/errors.h"
+#include "scenes/generators/registry.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -115,5 +116,19 @@ bool generate_procedural(const std::string& spec, Scene& out) {
     out = generate_soup(n, seed);
     return true;
 }
+
+namespace {
+Scene make_procedural(const std::string& spec, const LoadOptions&) {
+    Scene scene;
+    generate_procedural(spec, scene);
+    return scene;
+}
+} // namespace
+
+ACCELBENCH_REGISTER_GENERATOR("soup", "soup:N[:SEED]",
+                              "N random triangles in the unit cube (constant density as N grows)",
+                              make_procedural)
+ACCELBENCH_REGISTER_GENERATOR("sphere", "sphere:N", "a unit sphere tessellated into ~N triangles",
+                              make_procedural)
 
 } // namespace accelbench

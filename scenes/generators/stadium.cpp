@@ -1,6 +1,7 @@
 #include "scenes/generators/stadium.h"
 
 #include "core/errors.h"
+#include "scenes/generators/registry.h"
 
 #include <cstdint>
 #include <cstdlib>
@@ -67,5 +68,12 @@ Scene generate_stadium(const std::string& spec) {
     scene.counts.triangles_after_triangulation = scene.counts.triangle;
     return scene;
 }
+
+ACCELBENCH_REGISTER_GENERATOR("stadium", "stadium:N[:SEED]",
+                              "teapot in a stadium: one 10^6-wide triangle, N 10^-3 triangles in "
+                              "the unit cube far from it",
+                              [](const std::string& spec, const LoadOptions&) {
+                                  return generate_stadium(spec);
+                              })
 
 } // namespace accelbench

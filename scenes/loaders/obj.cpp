@@ -1,7 +1,7 @@
 /// Wavefront OBJ and MTL parsers (the "Object Files (.obj)" and "MTL material format" notes of
 /// Wavefront's Advanced Visualizer manual). Single pass over the buffer, from_chars numbers.
-#include "core/loaders/formats.h"
-#include "core/loaders/text.h"
+#include "scenes/loaders/formats.h"
+#include "scenes/loaders/text.h"
 
 #include <charconv>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "core/loaders/text.h"
+#include "scenes/loaders/text.h"
 
 #include <zlib.h>
 

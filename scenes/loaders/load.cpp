@@ -1,12 +1,10 @@
-/// load_scene(): dispatch on a generator spec or the file extension.
-#include "core/loaders/load.h"
+/// load_scene(): dispatch on a registered generator spec or the file extension.
+#include "scenes/loaders/load.h"
 
 #include "core/errors.h"
-#include "core/loaders/formats.h"
-#include "core/loaders/text.h"
-#include "scenes/generators/procedural.h"
-#include "scenes/generators/spd.h"
-#include "scenes/generators/stadium.h"
+#include "scenes/generators/registry.h"
+#include "scenes/loaders/formats.h"
+#include "scenes/loaders/text.h"
 
 #include <algorithm>
 
@@ -29,70 +27,23 @@ bool load_geometry_file(const std::string& path, SceneBuilder& builder, Role rol
     return true;
 }
 
-namespace {
-
-Scene load_spd(const std::string& spec, const LoadOptions& options) {
-    // spd:NAME or spd:NAME:SIZE
-    const std::string rest = spec.substr(4);
-    const size_t colon = rest.find(':');
-    const std::string name = rest.substr(0, colon);
-    const std::vector<std::string> names = spd_names();
-    if (std::find(names.begin(), names.end(), name) == names.end()) {
-        std::string list;
-        for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
-        throw InputError(spec, 0, "unknown SPD generator (known: " + list + ")", name);
-    }
-    int size = 0;
-    if (colon == std::string::npos) {
-        size = spd_standard_size(name);
-    } else {
-        const std::string size_text = rest.substr(colon + 1);
-        int64_t v = 0;
-        if (!parse_int(size_text, v) || v < 1 || v > 1000)
-            throw InputError(spec, 0, "bad SPD size (expected a positive integer)", size_text);
-        size = int(v);
-    }
-    std::string text;
-    try {
-        text = generate_spd_nff(name, size);
-    } catch (const UsageError& e) {
-        throw InputError(spec, 0, e.what(), std::to_string(size));
-    }
-    Scene scene;
-    scene.source = spec;
-    SceneBuilder builder(scene, spec, options.lenient);
-    if (!parse_nff(text, builder, Role::Scene)) scene.camera = frame_scene(scene);
-    builder.finish();
-    return scene;
-}
-
-} // namespace
 } // namespace loader
 
 Scene load_scene(const std::string& arg, const LoadOptions& options) {
     using namespace loader;
-    if (arg.rfind("spd:", 0) == 0) return load_spd(arg, options);
-    if (arg.rfind("stadium:", 0) == 0) {
+    if (const GeneratorEntry* gen = GeneratorRegistry::instance().find_spec(arg)) {
         try {
-            return generate_stadium(arg);
+            return gen->make(arg, options);
         } catch (const UsageError& e) {
             throw InputError(arg, 0, e.what());
         }
-    }
-    if (arg.rfind("soup:", 0) == 0 || arg.rfind("sphere:", 0) == 0) {
-        Scene scene;
-        try {
-            generate_procedural(arg, scene);
-        } catch (const UsageError& e) {
-            throw InputError(arg, 0, e.what());
-        }
-        return scene;
     }
     const std::string ext = scene_extension(arg);
     if (ext != ".json" && ext != ".nff" && ext != ".obj" && ext != ".ply")
         throw InputError(arg, 0,
                          "unknown scene type (expected .json, .nff, .obj, .ply, optionally .gz, "
-                         "spd:NAME[:SIZE], soup:N[:SEED] or sphere:N)",
+                         "or a generator spec: " +
+                             generator_usages() + ")",
                          ext.empty() ? arg : ext);
     Scene scene;
     scene.source = arg;

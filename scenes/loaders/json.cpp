@@ -1,8 +1,8 @@
 /// The AccelBench JSON scene format (documented in scenes/README.md). Parsed by nlohmann_json,
 /// which gives no positions after parsing, so a small scan of the text records the line of
 /// every key and array element by its JSON path ("objects[2].radius") for error messages.
-#include "core/loaders/formats.h"
-#include "core/loaders/text.h"
+#include "scenes/loaders/formats.h"
+#include "scenes/loaders/text.h"
 
 #include <nlohmann/json.hpp>
 

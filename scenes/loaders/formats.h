@@ -1,7 +1,7 @@
 #pragma once
 /// Loader internals: one parser per format, all feeding a SceneBuilder.
-#include "core/loaders/builder.h"
-#include "core/loaders/load.h"
+#include "scenes/loaders/builder.h"
+#include "scenes/loaders/load.h"
 
 #include <string>
 #include <string_view>

@@ -1,7 +1,7 @@
-#include "core/loaders/builder.h"
+#include "scenes/loaders/builder.h"
 
 #include "core/errors.h"
-#include "core/loaders/text.h"
+#include "scenes/loaders/text.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 

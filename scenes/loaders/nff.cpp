@@ -1,6 +1,6 @@
 /// NFF parser (Eric Haines, "Neutral File Format", the SPD documentation, 1987/1992).
-#include "core/loaders/formats.h"
-#include "core/loaders/text.h"
+#include "scenes/loaders/formats.h"
+#include "scenes/loaders/text.h"
 
 #include <cmath>
 

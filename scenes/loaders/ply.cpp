@@ -1,7 +1,7 @@
 /// PLY parser (Greg Turk, "The PLY Polygon File Format", 1994): ascii, binary_little_endian
 /// and binary_big_endian; vertex x y z and face vertex_indices are read, the rest skipped.
-#include "core/loaders/formats.h"
-#include "core/loaders/text.h"
+#include "scenes/loaders/formats.h"
+#include "scenes/loaders/text.h"
 
 #include <bit>
 #include <cmath>
