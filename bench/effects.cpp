@@ -7,11 +7,11 @@
 #include "bench/experiment.h"
 #include "bench/matrix.h"
 #include "core/errors.h"
-#include "scenes/loaders/load.h"
 #include "integrators/effects.h"
 #include "integrators/random.h"
 #include "integrators/ray_classes.h"
 #include "integrators/whitted.h"
+#include "scenes/loaders/load.h"
 
 #include <algorithm>
 #include <chrono>
@@ -118,7 +118,7 @@ json effect_costs(const EffectCostArgs& args, const std::vector<EffectScene>& sc
     for (const EffectScene& es : scenes) {
         Scene scene = load_scene(args.scenes.empty() ? source_file(es.file) : es.file);
         if (es.edit) es.edit(scene);
-        const AcceleratorInstance inst = build_accelerator("bvh", scene.prims);
+        const AcceleratorInstance inst = build_accelerator(default_accel(), scene.prims);
         RenderOptions opt;
         opt.width = size;
         opt.height = size;
@@ -153,8 +153,8 @@ json effect_costs(const EffectCostArgs& args, const std::vector<EffectScene>& sc
                 << off.seconds << " -> " << on.seconds << " s\n";
         }
     }
-    return {{"accel", "bvh"}, {"threads", 1},     {"width", size},
-            {"height", size}, {"repeat", repeat}, {"rows", rows}};
+    return {{"accel", default_accel()}, {"threads", 1},     {"width", size},
+            {"height", size},           {"repeat", repeat}, {"rows", rows}};
 }
 
 // Motion blur ------------------------------------------------------------------------------

@@ -10,7 +10,9 @@
 
 namespace accelbench {
 
-/// The default accelerator for render/trace when --accel is not given.
+/// The default accelerator (bvh, or linear in a build without it): render/trace without --accel,
+/// and the fast reference of the experiments (the cross-check above the linear cap, the
+/// bench's ray generation, the effect costs). The one place that names it.
 std::string default_accel();
 
 /// Build `spec` over the scene's primitives; throws UsageError if the accelerator lacks a

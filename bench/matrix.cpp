@@ -6,9 +6,9 @@
 #include "bench/experiment.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "scenes/loaders/load.h"
 #include "integrators/ray_classes.h"
 #include "integrators/whitted.h"
+#include "scenes/loaders/load.h"
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
@@ -490,7 +490,8 @@ size_t run_bench_matrix(const BenchConfig& cfg, const std::string& out_path) {
         for (const auto& w : scene->warnings) std::cerr << "accelbench: warning: " << w << "\n";
         const std::string sname = bench_scene_name(arg);
         // Rays are generated with the reference (shadow rays need the primary hits).
-        const std::string ray_ref = Registry::instance().find("bvh") ? "bvh" : cfg.reference;
+        const std::string fast = default_accel();
+        const std::string ray_ref = fast != "linear" ? fast : cfg.reference;
         const AcceleratorInstance gen = build_accelerator(ray_ref, scene->prims);
         std::vector<RaySet> sets =
             make_ray_sets(*scene, *gen.accel, cfg.ray_classes, cfg.rays_per_class, cfg.seed);

@@ -4,10 +4,10 @@
 #include "accel/conformance/compare.h"
 #include "bench/experiment.h"
 #include "core/errors.h"
-#include "scenes/loaders/load.h"
 #include "core/rayfile.h"
 #include "integrators/random.h"
 #include "integrators/ray_classes.h"
+#include "scenes/loaders/load.h"
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -169,8 +169,7 @@ json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
             // auto: `linear` while it can trace every ray within the cap, else the fast `bvh`,
             // itself checked bit for bit against `linear` on the capped sample below.
             std::string ref_arg = args.reference;
-            if (ref_arg == "auto")
-                ref_arg = args.count > cap && Registry::instance().find("bvh") ? "bvh" : "linear";
+            if (ref_arg == "auto") ref_arg = args.count > cap ? default_accel() : "linear";
             t0 = Clock::now();
             const AcceleratorInstance ref = build_accelerator(ref_arg, scene.prims);
             const double ref_build_s = seconds_since(t0);

@@ -9,9 +9,9 @@
 #include "bench/matrix.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "scenes/loaders/load.h"
 #include "crosscheck/crosscheck.h"
 #include "integrators/whitted.h"
+#include "scenes/loaders/load.h"
 
 #include <chrono>
 #include <cmath>
@@ -305,7 +305,7 @@ int run_report(const ReportArgs& args) {
                 // are checked, counted and timed on fewer rays by the work budget (the
                 // result's "caps" say so). Above 10^4 triangles the pre-check reference is
                 // the BVH, itself checked against linear on the capped sample.
-                if (n > 10000 && Registry::instance().find("bvh")) cfg.reference = "bvh";
+                if (n > 10000 && default_accel() != "linear") cfg.reference = default_accel();
                 cfg.skip = skip;
                 run_bench_to(cfg, result);
             }

@@ -23,4 +23,23 @@ inline void run_in_catch(const std::string& name) {
     CHECK(r.failed == 0);
 }
 
+/// Registers every case of the library's `suite` ("conformance" or "hard_cases") as a Catch2
+/// test case of the same name (a hidden case with the hidden tag [.timing]), so no test file
+/// repeats the case names: a case added to the library is a test. Call before the session runs
+/// (tests/catch_main.cpp calls a test file's accelbench_register_runtime_tests()).
+inline void register_suite_with_catch(const std::string& suite) {
+    struct Invoker final : Catch::ITestInvoker {
+        std::string name;
+        explicit Invoker(std::string n) : name(std::move(n)) {}
+        void invoke() const override { run_in_catch(name); }
+    };
+    for (const Case& c : cases()) {
+        if (c.suite != suite) continue;
+        Catch::getMutableRegistryHub().registerTest(Catch::makeTestCase(
+            new Invoker(c.name), "",
+            Catch::NameAndTags(c.name.c_str(), c.hidden ? "[.timing]" : ""),
+            Catch::SourceLineInfo(__FILE__, static_cast<std::size_t>(__LINE__))));
+    }
+}
+
 } // namespace accelbench::conformance
