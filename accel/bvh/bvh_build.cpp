@@ -4,6 +4,8 @@
 #include "core/errors.h"
 
 #include <algorithm>
+#include <cstddef>
+#include <emmintrin.h>
 
 namespace accelbench::bvh {
 namespace {
@@ -54,10 +56,10 @@ public:
             m_refs[i] = Ref{b.lo, i, b.hi};
         }
         if (options.builder == Builder::SahBinned) {
-            m_bin_bounds.resize(3 * size_t(options.bins));
+            m_bins.assign(3 * size_t(options.bins), empty_box());
             m_bin_counts.resize(3 * size_t(options.bins));
             m_right_area.resize(size_t(options.bins));
-            m_full_bins.resize(size_t(options.bins));
+            m_full_bins.resize(3 * size_t(options.bins));
         }
     }
 
@@ -177,8 +179,26 @@ private:
         return split_cost >= m_options.intersection_cost * double(n);
     }
 
+    /// Binned SAH split of a node. The bins are empty on entry (the constructor clears them)
+    /// and are left empty: only the bins this node filled are cleared again, so a small node
+    /// costs O(n) rather than O(bins).
     Split split_binned(const Task& task, const Bounds3f& box, const Bounds3f& centroid_box,
                        bool must_split) {
+        const Split split = split_binned_filled(task, box, centroid_box, must_split);
+        const BinBox empty_bin = empty_box();
+        for (int axis = 0; axis < 3; ++axis) {
+            const size_t base = size_t(axis * m_options.bins);
+            for (int j = 0; j < m_full_count[axis]; ++j) {
+                const size_t slot = base + size_t(m_full_bins[base + size_t(j)]);
+                m_bins[slot] = empty_bin;
+                m_bin_counts[slot] = 0;
+            }
+        }
+        return split;
+    }
+
+    Split split_binned_filled(const Task& task, const Bounds3f& box, const Bounds3f& centroid_box,
+                              bool must_split) {
         const int bins = m_options.bins;
         const uint32_t n = task.end - task.begin;
         // Slightly under K / extent so the largest centroid lands in bin K-1 (Wald 2007); an
@@ -190,26 +210,44 @@ private:
             active[axis] = extent > 0.0f;
             scale[axis] = active[axis] ? float(bins) * (1.0f - 1e-6f) / extent : 0.0f;
         }
-        std::fill(m_bin_bounds.begin(), m_bin_bounds.end(), Bounds3f{});
-        std::fill(m_bin_counts.begin(), m_bin_counts.end(), 0u);
-        // One pass bins every axis at once.
+        const BinBox empty_bin = empty_box();
+        // One pass bins every axis at once, the three axes in the lanes of one SSE register:
+        // the centroid c = 0.5 (lo + hi), x = (c - lo) * scale and the bin (NaN (0 * inf for a
+        // tiny extent) and negatives to bin 0, beyond the last to the last) lane by lane,
+        // and each bin's box grows by exact min/max (the operand order of glm::min/max).
+        const __m128 lo = lanes(centroid_box.lo);
+        const __m128 sc = _mm_setr_ps(scale[0], scale[1], scale[2], 0.0f);
+        const __m128 last = _mm_set1_ps(float(bins - 1));
         for (uint32_t k = task.begin; k < task.end; ++k) {
-            const Ref& ref = m_refs[k];
-            const Vec3f c = ref.centroid();
+            const BinBox ref = load(m_refs[k]);
+            const __m128 x = _mm_mul_ps(_mm_sub_ps(centroid(ref), lo), sc);
+            // max(x, 0) maps NaN and negatives to bin 0; clamping before the conversion to
+            // bins - 1 gives min(int(x), bins - 1) for every x >= 0, infinity included.
+            alignas(16) int32_t bin[4];
+            _mm_store_si128(reinterpret_cast<__m128i*>(bin),
+                            _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), last)));
             for (int axis = 0; axis < 3; ++axis) {
-                const size_t slot =
-                    size_t(axis * bins + bin_of(c[axis], centroid_box.lo[axis], scale[axis]));
-                Bounds3f& b = m_bin_bounds[slot];
-                b.lo = glm::min(b.lo, ref.lo);
-                b.hi = glm::max(b.hi, ref.hi);
+                const size_t slot = size_t(axis * bins + bin[axis]);
+                BinBox& b = m_bins[slot];
+                b.lo = _mm_min_ps(ref.lo, b.lo);
+                b.hi = _mm_max_ps(ref.hi, b.hi);
                 ++m_bin_counts[slot];
             }
+        }
+        // The non-empty bins of each axis, ascending (an inactive axis has only bin 0).
+        for (int axis = 0; axis < 3; ++axis) {
+            const uint32_t* bin_counts = &m_bin_counts[size_t(axis * bins)];
+            int* full = &m_full_bins[size_t(axis * bins)];
+            int& full_count = m_full_count[axis];
+            full_count = 0;
+            for (int b = 0; b < bins; ++b)
+                if (bin_counts[b] != 0) full[full_count++] = b;
         }
         double best_sum = std::numeric_limits<double>::infinity();
         int best_axis = -1, best_bin = -1;
         for (int axis = 0; axis < 3; ++axis) {
             if (!active[axis]) continue;
-            const Bounds3f* bin_bounds = &m_bin_bounds[size_t(axis * bins)];
+            const BinBox* bin_boxes = &m_bins[size_t(axis * bins)];
             const uint32_t* bin_counts = &m_bin_counts[size_t(axis * bins)];
             // Only boundaries right after a non-empty bin are evaluated: all boundaries between
             // two consecutive non-empty bins give the same two sides (empty bins have empty
@@ -217,22 +255,20 @@ private:
             // first of them, the one right after the non-empty bin. So the tree is the same as
             // with the scan over every bin, but a small node (most nodes have fewer primitives
             // than bins) costs O(n) instead of O(bins) area evaluations.
-            int* full = m_full_bins.data();
-            int full_count = 0;
-            for (int b = 0; b < bins; ++b)
-                if (bin_counts[b] != 0) full[full_count++] = b;
-            Bounds3f right;
+            const int* full = &m_full_bins[size_t(axis * bins)];
+            const int full_count = m_full_count[axis];
+            BinBox right = empty_bin;
             for (int j = full_count - 1; j > 0; --j) {
-                right.extend(bin_bounds[full[j]]);
-                m_right_area[size_t(j)] = area(right);
+                right = merge(bin_boxes[full[j]], right);
+                m_right_area[size_t(j)] = area(bounds(right));
             }
-            Bounds3f left;
+            BinBox left = empty_bin;
             uint32_t left_count = 0;
             for (int j = 0; j + 1 < full_count; ++j) {
-                left.extend(bin_bounds[full[j]]);
+                left = merge(bin_boxes[full[j]], left);
                 left_count += bin_counts[full[j]];
-                const double sum =
-                    area(left) * left_count + m_right_area[size_t(j + 1)] * (n - left_count);
+                const double sum = area(bounds(left)) * left_count +
+                                   m_right_area[size_t(j + 1)] * (n - left_count);
                 if (sum < best_sum) {
                     best_sum = sum;
                     best_axis = axis;
@@ -247,41 +283,80 @@ private:
         split.axis = best_axis;
         split.known = true;
         // The children's boxes are the unions of their bins' boxes (min/max: exact).
-        const Bounds3f* bin_bounds = &m_bin_bounds[size_t(best_axis * bins)];
-        for (int b = 0; b < bins; ++b) split.box[b <= best_bin ? 0 : 1].extend(bin_bounds[b]);
-        // Hoare-style partition that also gathers each side's centroid bounds.
-        const float lo = centroid_box.lo[best_axis], s = scale[best_axis];
-        const auto goes_left = [&](const Vec3f& c) {
-            return bin_of(c[best_axis], lo, s) <= best_bin;
+        // (Empty bins are neutral: only the non-empty ones are merged, in the same order.)
+        const BinBox* bin_boxes = &m_bins[size_t(best_axis * bins)];
+        const int* full = &m_full_bins[size_t(best_axis * bins)];
+        BinBox side[2] = {empty_bin, empty_bin};
+        for (int j = 0; j < m_full_count[best_axis]; ++j) {
+            BinBox& s = side[full[j] <= best_bin ? 0 : 1];
+            s = merge(bin_boxes[full[j]], s);
+        }
+        split.box[0] = bounds(side[0]);
+        split.box[1] = bounds(side[1]);
+        // Hoare-style partition that also gathers each side's centroid bounds, the centroid
+        // and its bin computed as in the binning pass (the best axis' lane of the same
+        // operations), the centroid boxes grown by Bounds3f::extend's min/max.
+        const auto bin_on_axis = [&](const __m128 c) {
+            const __m128 x = _mm_mul_ps(_mm_sub_ps(c, lo), sc);
+            const __m128i b = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), last));
+            alignas(16) int32_t bin[4];
+            _mm_store_si128(reinterpret_cast<__m128i*>(bin), b);
+            return bin[best_axis];
         };
+        BinBox cbox[2] = {empty_bin, empty_bin};
         uint32_t i = task.begin, j = task.end;
         for (;;) {
             while (i < j) {
-                const Vec3f c = m_refs[i].centroid();
-                if (!goes_left(c)) break;
-                split.centroid_box[0].extend(c);
+                const __m128 c = centroid(load(m_refs[i]));
+                if (bin_on_axis(c) > best_bin) break;
+                cbox[0] = merge({c, c}, cbox[0]);
                 ++i;
             }
             while (i < j) {
-                const Vec3f c = m_refs[j - 1].centroid();
-                if (goes_left(c)) break;
-                split.centroid_box[1].extend(c);
+                const __m128 c = centroid(load(m_refs[j - 1]));
+                if (bin_on_axis(c) <= best_bin) break;
+                cbox[1] = merge({c, c}, cbox[1]);
                 --j;
             }
             if (i >= j) break;
             std::swap(m_refs[i], m_refs[j - 1]); // both now on their side; the loops take them
         }
+        split.centroid_box[0] = bounds(cbox[0]);
+        split.centroid_box[1] = bounds(cbox[1]);
         split.mid = i;
         return split;
     }
 
-    /// Bin of centroid coordinate `c`; the same expression in binning and partitioning keeps
-    /// the two consistent. NaN (0 * inf for a tiny extent) goes to bin 0, overflow to the last.
-    int bin_of(float c, float lo, float scale) const {
-        const float x = (c - lo) * scale;
-        if (!(x >= 0.0f)) return 0;
-        return x < float(m_options.bins) ? std::min(int(x), m_options.bins - 1)
-                                         : m_options.bins - 1;
+    /// A box in SSE lanes x, y, z (lane 3 is zero).
+    struct BinBox {
+        __m128 lo, hi;
+    };
+    static BinBox empty_box() { return {_mm_set1_ps(kInf), _mm_set1_ps(-kInf)}; }
+    static __m128 lanes(const Vec3f& v) { return _mm_setr_ps(v.x, v.y, v.z, 0.0f); }
+    /// A reference's box; its index and pad (lanes 3) are masked to zero.
+    static BinBox load(const Ref& ref) {
+        static_assert(offsetof(Ref, lo) == 0 && offsetof(Ref, hi) == 16, "Ref layout");
+        const float* p = reinterpret_cast<const float*>(&ref);
+        const __m128 xyz = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0));
+        return {_mm_and_ps(_mm_loadu_ps(p), xyz), _mm_and_ps(_mm_loadu_ps(p + 4), xyz)};
+    }
+    /// Ref::centroid(): 0.5f * (lo + hi), lane by lane.
+    static __m128 centroid(const BinBox& b) {
+        return _mm_mul_ps(_mm_set1_ps(0.5f), _mm_add_ps(b.lo, b.hi));
+    }
+    /// Bounds3f::extend(b) of `acc`: glm::min(acc.lo, b.lo) is (b.lo < acc.lo ? b.lo : acc.lo),
+    /// which is _mm_min_ps(b.lo, acc.lo); likewise for max. The same values, signed zeros too.
+    static BinBox merge(const BinBox& b, const BinBox& acc) {
+        return {_mm_min_ps(b.lo, acc.lo), _mm_max_ps(b.hi, acc.hi)};
+    }
+    static Bounds3f bounds(const BinBox& b) {
+        alignas(16) float lo[4], hi[4];
+        _mm_store_ps(lo, b.lo);
+        _mm_store_ps(hi, b.hi);
+        Bounds3f r;
+        r.lo = Vec3f(lo[0], lo[1], lo[2]);
+        r.hi = Vec3f(hi[0], hi[1], hi[2]);
+        return r;
     }
 
     Split split_sweep(const Task& task, const Bounds3f& box, const Bounds3f& centroid_box,
@@ -327,10 +402,11 @@ private:
     BuildOptions m_options;
     std::vector<Ref> m_refs;
     // Scratch reused across nodes.
-    std::vector<Bounds3f> m_bin_bounds; ///< bins of axis a at [a * bins, (a + 1) * bins)
+    std::vector<BinBox> m_bins; ///< bins of axis a at [a * bins, (a + 1) * bins)
     std::vector<uint32_t> m_bin_counts;
     std::vector<double> m_right_area;
-    std::vector<int> m_full_bins; ///< non-empty bins of one axis, ascending (sah-binned)
+    std::vector<int> m_full_bins;    ///< non-empty bins of axis a at [a * bins, ...), ascending
+    int m_full_count[3] = {0, 0, 0}; ///< how many bins of each axis are non-empty
 };
 
 } // namespace
