@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstddef>
+#include <cstring>
 
 namespace accelbench {
 namespace {
@@ -17,13 +19,26 @@ bvh::Builder parse_builder(const std::string& name) {
     return bvh::Builder::SahBinned;
 }
 
-/// Per-ray constants of the slab test: for each axis, whether the direction is negative (then
-/// the near plane is the box's hi side), so the test needs no per-box swap.
+/// Per-ray constants of the slab test: for each axis, the byte offsets in Bounds3f of the near
+/// plane (the box's hi side when the direction is negative, as intersect_box swaps) and of the
+/// far plane, so the test reads the right planes without a per-box select.
 struct SlabRay {
     Vec3f origin, inv_dir;
+    uint32_t near[3], far[3];
     bool negative[3];
     explicit SlabRay(const PreparedRay& r) : origin(r.ray.origin), inv_dir(r.inv_dir) {
-        for (int a = 0; a < 3; ++a) negative[a] = r.inv_dir[a] < 0.0f;
+        static_assert(offsetof(Bounds3f, hi) == sizeof(Vec3f), "Bounds3f layout");
+        for (int a = 0; a < 3; ++a) {
+            negative[a] = r.inv_dir[a] < 0.0f;
+            const uint32_t lo = uint32_t(a * sizeof(float)), hi = uint32_t(sizeof(Vec3f)) + lo;
+            near[a] = negative[a] ? hi : lo;
+            far[a] = negative[a] ? lo : hi;
+        }
+    }
+    static float plane(const Bounds3f& b, uint32_t offset) {
+        float value;
+        std::memcpy(&value, reinterpret_cast<const char*>(&b) + offset, sizeof(float));
+        return value;
     }
 };
 
@@ -36,8 +51,8 @@ template <bool kConservative>
 [[gnu::always_inline]] inline bool slab_test(const SlabRay& s, const Bounds3f& b, float tnear,
                                              float tfar, float& t_entry) {
     for (int a = 0; a < 3; ++a) {
-        const float t0 = ((s.negative[a] ? b.hi[a] : b.lo[a]) - s.origin[a]) * s.inv_dir[a];
-        float t1 = ((s.negative[a] ? b.lo[a] : b.hi[a]) - s.origin[a]) * s.inv_dir[a];
+        const float t0 = (SlabRay::plane(b, s.near[a]) - s.origin[a]) * s.inv_dir[a];
+        float t1 = (SlabRay::plane(b, s.far[a]) - s.origin[a]) * s.inv_dir[a];
         if constexpr (kConservative) t1 *= 1.0f + 2.0f * gamma_bound(3);
         tnear = t0 > tnear ? t0 : tnear; // NaN t0 keeps tnear
         tfar = t1 < tfar ? t1 : tfar;    // NaN t1 keeps tfar
