@@ -22,11 +22,18 @@ bvh::Builder parse_builder(const std::string& name) {
 /// Per-ray constants of the slab test: for each axis, the byte offsets in Bounds3f of the near
 /// plane (the box's hi side when the direction is negative, as intersect_box swaps) and of the
 /// far plane, so the test reads the right planes without a per-box select.
+/// inv_far = inv_dir * (1 + 2 gamma(3)) (the far-distance enlargement of intersect_box<true>
+/// folded into the reciprocal, as bvh-wide does): one multiplication per far plane fewer, and
+/// still an upper bound of the exact far distance (four roundings of relative error at most
+/// 2^-24, (1 - 2^-24)^4 (1 + 2 gamma(3)) > 1; see accel/bvh_wide/README.md, "Exactness"), so
+/// no box the conservative test enters is missed; the entry distances are unchanged.
 struct SlabRay {
-    Vec3f origin, inv_dir;
+    Vec3f origin, inv_dir, inv_far;
     uint32_t near[3], far[3];
     bool negative[3];
-    explicit SlabRay(const PreparedRay& r) : origin(r.ray.origin), inv_dir(r.inv_dir) {
+    explicit SlabRay(const PreparedRay& r)
+        : origin(r.ray.origin), inv_dir(r.inv_dir),
+          inv_far(r.inv_dir * (1.0f + 2.0f * gamma_bound(3))) {
         static_assert(offsetof(Bounds3f, hi) == sizeof(Vec3f), "Bounds3f layout");
         for (int a = 0; a < 3; ++a) {
             negative[a] = r.inv_dir[a] < 0.0f;
@@ -42,18 +49,18 @@ struct SlabRay {
     }
 };
 
-/// Slab test over the closed interval [tnear, tfar]. With kConservative it computes exactly
-/// what intersect_box<true> (core/intersect.h) computes: the same products, the far distance
-/// enlarged by 1 + 2 gamma(3), NaN slab distances ignored by the same comparisons; the three
-/// axes are folded without early exits (tnear only grows and tfar only shrinks, so the
+/// Slab test over the closed interval [tnear, tfar]. With kConservative it computes the entry
+/// distances of intersect_box<true> (core/intersect.h) and far distances that bound the exact
+/// ones from above (SlabRay::inv_far), NaN slab distances ignored by the same comparisons; the
+/// three axes are folded without early exits (tnear only grows and tfar only shrinks, so the
 /// outcome is the same). Without it, plain slabs (intersect_box<false>).
 template <bool kConservative>
 [[gnu::always_inline]] inline bool slab_test(const SlabRay& s, const Bounds3f& b, float tnear,
                                              float tfar, float& t_entry) {
     for (int a = 0; a < 3; ++a) {
         const float t0 = (SlabRay::plane(b, s.near[a]) - s.origin[a]) * s.inv_dir[a];
-        float t1 = (SlabRay::plane(b, s.far[a]) - s.origin[a]) * s.inv_dir[a];
-        if constexpr (kConservative) t1 *= 1.0f + 2.0f * gamma_bound(3);
+        const float t1 = (SlabRay::plane(b, s.far[a]) - s.origin[a]) *
+                         (kConservative ? s.inv_far : s.inv_dir)[a];
         tnear = t0 > tnear ? t0 : tnear; // NaN t0 keeps tnear
         tfar = t1 < tfar ? t1 : tfar;    // NaN t1 keeps tfar
     }
