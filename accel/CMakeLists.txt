@@ -2,10 +2,13 @@ add_library(accelbench_accel_api STATIC api/registry.cpp api/plugin.cpp)
 target_link_libraries(accelbench_accel_api PUBLIC accelbench_core PRIVATE ${CMAKE_DL_LIBS})
 
 # api/ is the interface plugins build against, common/ the shared skeleton of accelerators
-# (header-only), conformance/ the kit every accelerator is checked with (the hit rules, the
+# (its SAH builder is accelbench_accel_common), conformance/ the kit every accelerator is checked with (the hit rules, the
 # suite, the hard cases). Every other sub-folder with a CMakeLists.txt is an accelerator:
 # adding one edits no list here.
 add_subdirectory(conformance)
+# The compiled part of accel/common (the binary SAH builder); the rest is header-only.
+add_library(accelbench_accel_common STATIC common/sah_bvh_build.cpp)
+target_link_libraries(accelbench_accel_common PUBLIC accelbench_core)
 # ACCELBENCH_ACCELS (a ;-list of folder names) restricts the set, for quick partial builds.
 set(ACCELBENCH_ACCELS "" CACHE STRING "Only build these accelerator folders (empty: all)")
 file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}

@@ -88,6 +88,27 @@ add_test(NAME startup_no_oiio COMMAND sh -c
   $<TARGET_FILE:accelbench>)
 set_tests_properties(startup_no_oiio PROPERTIES LABELS unit TIMEOUT 60)
 
+# Dependencies point one way (issue 19, ARCHITECTURE.md): cmake/check_layers.cmake fails on an
+# #include or a link item against the layering. Its self-test gives it a small tree with one
+# back-arrow of each kind (core including apps/, core linking a bench target), which it must
+# reject by name.
+add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+set(layers_bad ${CMAKE_CURRENT_BINARY_DIR}/layering_selftest)
+set(layers_filler "")
+foreach(i RANGE 1 100)
+  string(APPEND layers_filler "#include \"core/part${i}.h\"\n")
+endforeach()
+file(WRITE ${layers_bad}/core/filler.cpp "${layers_filler}")
+file(WRITE ${layers_bad}/core/bad.cpp "#include \"apps/app.h\"\n")
+file(WRITE ${layers_bad}/core/CMakeLists.txt
+     "add_library(accelbench_fake STATIC bad.cpp)\ntarget_link_libraries(accelbench_fake PRIVATE accelbench_fake_bench)\n")
+file(WRITE ${layers_bad}/bench/CMakeLists.txt "add_library(accelbench_fake_bench STATIC x.cpp)\n")
+add_test(NAME layering_selftest COMMAND sh -c
+  "out=$(\"$0\" -DSOURCE_DIR=\"$1\" -P \"$2\" 2>&1); rc=$?; printf '%s\\n' \"$out\"; [ $rc -ne 0 ] && printf '%s' \"$out\" | grep -q 'core/bad.cpp:1: core includes apps/app.h' && printf '%s' \"$out\" | grep -q 'core links accelbench_fake_bench (bench)'"
+  ${CMAKE_COMMAND} ${layers_bad} ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(layering layering_selftest PROPERTIES LABELS unit TIMEOUT 60)
+
 # The report generator (Python) and its test.
 add_subdirectory(report)
 

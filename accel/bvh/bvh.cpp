@@ -2,11 +2,11 @@
 /// front to back with a fixed stack. See README.md for the parameters and the papers.
 #include "accel/api/prune_window.h"
 #include "accel/api/registry.h"
-#include "accel/bvh/bvh_tree.h"
+#include "accel/common/build.h"
+#include "accel/common/sah_bvh.h"
 #include "core/errors.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstddef>
 #include <cstring>
 
@@ -119,7 +119,7 @@ public:
     }
 
     void build(const PrimitiveSet& prims) override {
-        const auto start = std::chrono::steady_clock::now();
+        const BuildClock clock;
         m_prims = &prims;
         m_tree = bvh::build_tree(prims, m_options);
         m_scene_scale = max_abs_coordinate(bounds());
@@ -132,8 +132,7 @@ public:
             for (size_t k = 0; k < m_tree.indices.size(); ++k)
                 m_triangles[k] = prims.triangle(m_tree.indices[k]);
         }
-        m_build_seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        m_build_seconds = clock.seconds();
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
@@ -304,7 +303,7 @@ private:
 
 ACCELBENCH_REGISTER_ACCELERATOR(
     BvhAccel, "bvh", "binary SAH bounding volume hierarchy (Wald 2007; MacDonald & Booth 1990)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+    kCapAll,
     {{"builder", "sah-binned",
       "sah-binned (Wald 2007) | sah-sweep (full sweep, MacDonald & Booth 1990) | median"},
      {"bins", "16", "centroid bins per axis for sah-binned, in [2, 1024]"},

@@ -5,12 +5,12 @@
 /// and the papers.
 #include "accel/api/prune_window.h"
 #include "accel/api/registry.h"
-#include "accel/bvh/bvh_tree.h"
 #include "accel/bvh_wide/bvh_wide_node.h"
+#include "accel/common/build.h"
+#include "accel/common/sah_bvh.h"
 #include "core/errors.h"
 
 #include <algorithm>
-#include <chrono>
 #include <limits>
 #include <vector>
 
@@ -372,11 +372,10 @@ public:
     }
 
     void build(const PrimitiveSet& prims) override {
-        using Clock = std::chrono::steady_clock;
-        const auto start = Clock::now();
+        const BuildClock clock;
         m_prims = &prims;
         bvh::Tree tree = bvh::build_tree(prims, m_options);
-        const auto built = Clock::now();
+        const double binary_seconds = clock.seconds();
         m_binary_nodes = tree.nodes.size() - tree.padding;
         {
             const Subtrees sub = subtrees(tree);
@@ -389,9 +388,8 @@ public:
         m_scene_scale = max_abs_coordinate(m_tree.bounds);
         m_groups.clear();
         if (triangles) regroup(prims);
-        const auto end = Clock::now();
-        m_build_seconds = std::chrono::duration<double>(end - start).count();
-        m_binary_seconds = std::chrono::duration<double>(built - start).count();
+        m_build_seconds = clock.seconds();
+        m_binary_seconds = binary_seconds;
     }
 
     bool intersect(Ray& ray, Hit& hit, TraversalStats* stats) const override {
@@ -529,7 +527,7 @@ ACCELBENCH_REGISTER_ACCELERATOR(
     "8-wide BVH collapsed from the binary SAH tree (SAH-optimal DP or greedy), AVX2 box tests, "
     "near-first traversal (Ylitie et al. 2017; Wald et al. 2008; Dammertz et al. 2008; "
     "Ernst & Greiner 2008)",
-    kCapTriangles | kCapSpheres | kCapCones | kCapMotionBlur,
+    kCapAll,
     {{"collapse", "sah",
       "sah: SAH-optimal collapse of a deep binary tree by dynamic programming (Ylitie, Karras "
       "& Laine 2017) | greedy: open the largest child until 8 (Wald et al. 2008)"},

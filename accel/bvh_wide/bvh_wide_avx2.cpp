@@ -9,8 +9,8 @@
 /// ISA; GCC still inlines them into the AVX2 functions below (a baseline callee is a subset of
 /// an AVX2 caller). Everything after the pragma has internal linkage.
 #include "accel/api/prune_window.h"
-#include "accel/bvh/bvh_tree.h"
 #include "accel/bvh_wide/bvh_wide_node.h"
+#include "accel/common/sah_bvh.h"
 #include "core/primitive_set.h"
 
 #include <algorithm>

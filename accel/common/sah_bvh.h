@@ -1,5 +1,6 @@
 #pragma once
-/// Internal to accel/bvh: the compact node layout and the builders. Not a public header.
+/// The binary SAH BVH of the accelerator toolkit: the compact node layout and the builders
+/// (binned SAH, full sweep, median), used by bvh and collapsed by bvh-wide.
 #include "core/primitive_set.h"
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 /// BVH builders: binned SAH (Wald 2007), full-sweep SAH (MacDonald & Booth 1990), object median.
-#include "accel/bvh/bvh_tree.h"
+#include "accel/common/sah_bvh.h"
 
 #include "core/errors.h"
 
