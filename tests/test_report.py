@@ -593,7 +593,7 @@ class Checks:
             assert "not measured: no results/accuracy.json" in empty_md
 
     def test_effects_section_equal_json(self):
-        # A small effects JSON in the format of apps/report_effects.cpp (reports/report_effects.py).
+        # A small effects JSON in the format of bench/effects.cpp (reports/report_effects.py).
         def render(rays, seconds):
             return {"rays": rays, "ray_classes": {"camera": rays}, "seconds": seconds, "spp": 4,
                     "effects": ["primary"]}
