@@ -109,6 +109,12 @@ add_test(NAME layering_selftest COMMAND sh -c
   ${CMAKE_COMMAND} ${layers_bad} ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layering layering_selftest PROPERTIES LABELS unit TIMEOUT 60)
 
+# The parameter tables of the accelerator READMEs against the registry (issue 19): a parameter
+# added, renamed or given another default without its README row fails here.
+add_test(NAME readme_parameters COMMAND ${CMAKE_COMMAND} -DACCELBENCH=$<TARGET_FILE:accelbench>
+         -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_readme_params.cmake)
+set_tests_properties(readme_parameters PROPERTIES LABELS unit TIMEOUT 60)
+
 # The report generator (Python) and its test.
 add_subdirectory(report)
 
