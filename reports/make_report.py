@@ -47,9 +47,6 @@ GB_NOTE = (
     "beyond that.")
 SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 KINDS = (("trace", "closest hit"), ("occluded", "occlusion"))
-# Preferred pairs for the difference heatmap, first match wins.
-DIFF_PAIRS = (("bvh", "kdtree"), ("bvh", "grid"), ("bvh", "octree"), ("kdtree", "bsp"),
-              ("bvh", "embree"), ("bvh", "linear"))
 
 
 def status_cell(state, message):
@@ -77,6 +74,19 @@ def blocked_cell(state):
     """The cell of a number that a failed or skipped pair does not have."""
     return {"failed": "FAILED", "skipped": "skipped"}.get(state, NOT_MEASURED)
 
+
+def diff_pair(arrays, metrics):
+    """The pair the difference heatmap shows, chosen from the data (no accelerator is named
+    here): on the first quantity two or more accelerators have, the one with the most work per
+    pixel against the one with the least (ties by name). None with fewer than two."""
+    for m in metrics:
+        have = sorted(a for a in arrays if m in arrays[a])
+        if len(have) >= 2:
+            means = {a: float(np.mean(arrays[a][m])) for a in have}
+            most = max(have, key=lambda a: (means[a], a))
+            least = min((a for a in have if a != most), key=lambda a: (means[a], a))
+            return most, least
+    return None
 
 class Report:
     def __init__(self, data, outdir):
@@ -767,9 +777,7 @@ class Report:
                          "none). Bright regions show where a structure struggles "
                          "(silhouettes, dense geometry); a baseline that reports no counters "
                          "says so." % scene)
-            pair = next((p for p in DIFF_PAIRS if p[0] in arrays and p[1] in arrays), None)
-            if pair is None and len(arrays) >= 2:
-                pair = tuple(sorted(arrays)[:2])
+            pair = diff_pair(arrays, metrics)
             if pair is None:
                 d.para("Only one accelerator has heatmaps here: no difference map.")
                 continue
