@@ -2,18 +2,19 @@
 #include "apps/app.h"
 #include "apps/commands.h"
 #include "core/errors.h"
+#include "scenes/generators/registry.h"
 
 #include <iostream>
 #include <map>
 
 int main(int argc, char** argv) {
     using namespace accelbench;
-    CLI::App cli{
-        "AccelBench: a testbed for ray-tracing acceleration structures.\n"
-        "SCENE is a JSON scene, an NFF file, a bare mesh (OBJ, PLY, optionally .gz), or a\n"
-        "generator spec such as spd:balls:4. Exit codes: 0 ok, 1 a check failed, 2 bad\n"
-        "input or usage.",
-        "accelbench"};
+    CLI::App cli{"AccelBench: a testbed for ray-tracing acceleration structures.\n"
+                 "SCENE is a JSON scene, an NFF file, a bare mesh (OBJ, PLY, optionally .gz), or "
+                 "a\ngenerator spec (registered: " +
+                     generator_usages() +
+                     ").\nExit codes: 0 ok, 1 a check failed, 2 bad input or usage.",
+                 "accelbench"};
     cli.require_subcommand(1);
     app::add_plugin_option(cli); // global --plugin PATH.so (issue #10)
     std::map<CLI::App*, app::Runner> runners;
