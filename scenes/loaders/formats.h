@@ -22,6 +22,15 @@ void parse_ply(std::string_view data, SceneBuilder& builder);
 void parse_json_scene(std::string_view text, const std::string& path, Scene& scene,
                       const LoadOptions& options);
 
+/// What a pbrt-v4 or glTF file had besides its primitives.
+struct SceneFileStats {
+    bool has_camera = false;     ///< a perspective camera was given (else the caller frames)
+    size_t instances = 0;        ///< ObjectInstance uses (pbrt) / mesh placements (glTF)
+    size_t unique_triangles = 0; ///< triangles as stored once, before instancing
+};
+/// pbrt-v4 scene file (scenes/README.md lists the subset); Include/Import resolved from `path`.
+SceneFileStats parse_pbrt(const std::string& path, Scene& scene, const LoadOptions& options);
+
 /// Read `path` and feed it to the parser its extension selects (.obj, .ply, .nff, optionally
 /// .gz). Used for bare meshes and for JSON "mesh" objects. Returns false for an NFF without a
 /// viewpoint (the caller frames the bounds), true otherwise.

@@ -27,6 +27,21 @@ bool load_geometry_file(const std::string& path, SceneBuilder& builder, Role rol
     return true;
 }
 
+/// A scene file without a camera gets the default framing (keeping its resolution); one
+/// without point lights gets the default light (area lights are emission only here).
+static void place_defaults(Scene& scene, const std::string& file, bool has_camera) {
+    Bounds3f b = scene.bounds();
+    if (b.empty()) b.extend(Vec3f(0.0f));
+    if (!has_camera) {
+        scene.camera = frame_bounds(b, scene.camera.width, scene.camera.height);
+        scene.warnings.push_back(file + ": no perspective camera; framing the scene bounds");
+    }
+    if (scene.lights.empty()) {
+        scene.lights = {default_light(scene.camera, b)};
+        scene.warnings.push_back(file + ": no point light; placing the default light");
+    }
+}
+
 } // namespace loader
 
 Scene load_scene(const std::string& arg, const LoadOptions& options) {
@@ -39,9 +54,10 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
         }
     }
     const std::string ext = scene_extension(arg);
-    if (ext != ".json" && ext != ".nff" && ext != ".obj" && ext != ".ply")
+    if (ext != ".json" && ext != ".nff" && ext != ".obj" && ext != ".ply" && ext != ".pbrt")
         throw InputError(arg, 0,
-                         "unknown scene type (expected .json, .nff, .obj, .ply, optionally .gz, "
+                         "unknown scene type (expected .json, .nff, .obj, .ply, .pbrt, "
+                         "optionally .gz, "
                          "or a generator spec: " +
                              generator_usages() + ")",
                          ext.empty() ? arg : ext);
@@ -51,6 +67,9 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
         const std::string text = read_file(arg);
         if (text.empty()) throw InputError(arg, 0, "empty file");
         parse_json_scene(text, arg, scene, options);
+    } else if (ext == ".pbrt") {
+        const SceneFileStats stats = parse_pbrt(arg, scene, options);
+        place_defaults(scene, arg, stats.has_camera);
     } else {
         SceneBuilder builder(scene, arg, options.lenient);
         const bool had_view = load_geometry_file(arg, builder, Role::Scene);
