@@ -9,6 +9,7 @@ packages=(
   libglm-dev libtbb-dev
   libopenimageio-dev openimageio-tools libopencv-core-dev   # OIIO's CMake config needs the last two
   libbenchmark-dev libbenchmark-tools catch2 nlohmann-json3-dev libcli11-dev zlib1g-dev
+  libtinygltf-dev                                           # glTF 2.0 scenes
   python3 python3-matplotlib python3-numpy python3-scipy    # the report; scipy: compare.py U test
   slurm-wlm munge                                           # tests/slurm: a local Slurm cluster
   chromium                                                  # tests: the report page, headless

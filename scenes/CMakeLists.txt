@@ -9,7 +9,7 @@ file(GLOB ACCELBENCH_SCENE_SOURCES CONFIGURE_DEPENDS
 add_library(accelbench_scenes STATIC ${ACCELBENCH_SCENE_SOURCES})
 target_link_libraries(accelbench_scenes
   PUBLIC accelbench_core
-  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB TinyGLTF::TinyGLTF)
 
 add_library(accelbench_loaders INTERFACE)
 target_link_libraries(accelbench_loaders INTERFACE

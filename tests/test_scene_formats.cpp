@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
+#include <random>
 #include <sstream>
 #include <unistd.h>
 
@@ -359,4 +361,277 @@ TEST_CASE("pbrt-v4: malformed files are InputErrors with file and line", "[scene
     const test::CommandResult r = test::run_cli("info " + (dir / "bad0.pbrt").string());
     CHECK(r.exit_code == 2);
     CHECK(r.output.find("bad0.pbrt:2:") != std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// glTF 2.0
+
+namespace {
+
+std::string base64(const std::string& bytes) {
+    static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    size_t i = 0;
+    for (; i + 2 < bytes.size(); i += 3) {
+        const uint32_t v = uint32_t(uint8_t(bytes[i])) << 16 |
+                           uint32_t(uint8_t(bytes[i + 1])) << 8 | uint32_t(uint8_t(bytes[i + 2]));
+        for (int k = 3; k >= 0; --k) out.push_back(table[(v >> (6 * k)) & 63]);
+    }
+    if (i < bytes.size()) {
+        uint32_t v = uint32_t(uint8_t(bytes[i])) << 16;
+        if (i + 1 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 1])) << 8;
+        out.push_back(table[(v >> 18) & 63]);
+        out.push_back(table[(v >> 12) & 63]);
+        out.push_back(i + 1 < bytes.size() ? table[(v >> 6) & 63] : '=');
+        out.push_back('=');
+    }
+    return out;
+}
+
+template <typename T> void append(std::string& buf, T value) {
+    buf.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+
+/// The binary buffer of the test glTF: the piece's positions, its indices as u16, u8 and u32,
+/// and six non-indexed ground vertices (offsets 0, 48, 72, 84, 132; 204 bytes).
+std::string gltf_buffer() {
+    std::string buf;
+    for (const Point& p : kPieceVertices)
+        for (double c : p) append(buf, float(c));
+    for (const auto& t : kPieceTriangles)
+        for (int i : t) append(buf, uint16_t(i));
+    for (const auto& t : kPieceTriangles)
+        for (int i : t) append(buf, uint8_t(i));
+    for (const auto& t : kPieceTriangles)
+        for (int i : t) append(buf, uint32_t(i));
+    const std::vector<Point> ground = {{-5, 0, -5}, {5, 0, 5},  {5, 0, -5},
+                                       {-5, 0, -5}, {-5, 0, 5}, {5, 0, 5}};
+    for (const Point& p : ground)
+        for (double c : p) append(buf, float(c));
+    REQUIRE(buf.size() == 204);
+    return buf;
+}
+
+/// The glTF JSON; `buffer` is the buffers[0] object ({"byteLength": ..., optional "uri"}).
+std::string gltf_json(const std::string& buffer) {
+    const double s45 = std::sqrt(0.5);
+    std::ostringstream q;
+    q.precision(17);
+    q << s45;
+    const std::string h = q.str();
+    return R"({
+  "asset": {"version": "2.0", "generator": "test_scene_formats"},
+  "extensionsUsed": ["KHR_lights_punctual", "KHR_materials_clearcoat"],
+  "extensions": {"KHR_lights_punctual": {"lights": [
+    {"type": "point", "color": [1, 0.5, 0.25], "intensity": 2},
+    {"type": "spot", "spot": {}}]}},
+  "scene": 0,
+  "scenes": [{"nodes": [0, 4, 5, 6, 7, 8, 9]}],
+  "nodes": [
+    {"name": "group", "translation": [1, 0, 0], "rotation": [0, )" +
+           h + ", 0, " + h + R"(], "children": [1, 2]},
+    {"mesh": 0, "scale": [2, 2, 2]},
+    {"mesh": 0, "matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0.5, 0, 1], "children": [3]},
+    {"mesh": 1, "translation": [0, 0, -1]},
+    {"mesh": 0, "translation": [-3, 0, 1]},
+    {"mesh": 2, "translation": [-3, 0, 1], "rotation": [0, 0, )" +
+           h + ", " + h + R"(]},
+    {"mesh": 3, "translation": [0, -1, 0]},
+    {"camera": 0, "translation": [0, 3, 10]},
+    {"translation": [0, 10, 0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+    {"extensions": {"KHR_lights_punctual": {"light": 1}}}
+  ],
+  "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "aspectRatio": 1.5, "znear": 0.1}}],
+  "materials": [
+    {"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.6, 1]}},
+    {"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 0, 1], "baseColorTexture": {"index": 0}}}
+  ],
+  "textures": [{}],
+  "meshes": [
+    {"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]},
+    {"primitives": [{"attributes": {"POSITION": 0}, "indices": 2, "material": 1}]},
+    {"primitives": [{"attributes": {"POSITION": 0}, "indices": 3}]},
+    {"primitives": [{"attributes": {"POSITION": 4}},
+                    {"attributes": {"POSITION": 4}, "mode": 1}]}
+  ],
+  "accessors": [
+    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]},
+    {"bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR"},
+    {"bufferView": 2, "componentType": 5121, "count": 12, "type": "SCALAR"},
+    {"bufferView": 3, "componentType": 5125, "count": 12, "type": "SCALAR"},
+    {"bufferView": 4, "componentType": 5126, "count": 6, "type": "VEC3", "min": [-5, 0, -5], "max": [5, 0, 5]}
+  ],
+  "bufferViews": [
+    {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+    {"buffer": 0, "byteOffset": 48, "byteLength": 24},
+    {"buffer": 0, "byteOffset": 72, "byteLength": 12},
+    {"buffer": 0, "byteOffset": 84, "byteLength": 48},
+    {"buffer": 0, "byteOffset": 132, "byteLength": 72}
+  ],
+  "buffers": [)" +
+           buffer + R"(]
+}
+)";
+}
+
+std::string glb(const std::string& json, const std::string& bin) {
+    std::string j = json, b = bin;
+    while (j.size() % 4) j.push_back(' ');
+    while (b.size() % 4) b.push_back('\0');
+    std::string out = "glTF";
+    append(out, uint32_t(2));
+    append(out, uint32_t(12 + 8 + j.size() + 8 + b.size()));
+    append(out, uint32_t(j.size()));
+    append(out, uint32_t(0x4E4F534A));
+    out += j;
+    append(out, uint32_t(b.size()));
+    append(out, uint32_t(0x004E4942));
+    out += b;
+    return out;
+}
+
+/// The glTF's triangles in the documented order (depth-first over the scene's nodes).
+Flat gltf_flat() {
+    Flat flat;
+    const Xform group = translate(1, 0, 0) * rotate_y(90);
+    flat.add(kPieceVertices, kPieceTriangles, group * scale(2));
+    flat.add(kPieceVertices, kPieceTriangles, group * translate(0, 0.5, 0));
+    flat.add(kPieceVertices, kPieceTriangles, group * translate(0, 0.5, 0) * translate(0, 0, -1));
+    flat.add(kPieceVertices, kPieceTriangles, translate(-3, 0, 1));
+    flat.add(kPieceVertices, kPieceTriangles, translate(-3, 0, 1) * rotate_z(90));
+    flat.add({{-5, 0, -5}, {5, 0, 5}, {5, 0, -5}, {-5, 0, -5}, {-5, 0, 5}, {5, 0, 5}},
+             {{0, 1, 2}, {3, 4, 5}}, translate(0, -1, 0));
+    return flat;
+}
+
+} // namespace
+
+TEST_CASE("glTF: base64, external and .glb buffers; hierarchy and reused meshes match the OBJ",
+          "[scene_formats][gltf]") {
+    const fs::path dir = temp_dir("gltf");
+    const std::string bin = gltf_buffer();
+    write(dir / "embedded.gltf",
+          gltf_json(R"({"byteLength": 204, "uri": "data:application/octet-stream;base64,)" +
+                    base64(bin) + "\"}"));
+    write(dir / "external.gltf", gltf_json(R"({"byteLength": 204, "uri": "buf/piece.bin"})"));
+    write(dir / "buf/piece.bin", bin);
+    write(dir / "binary.glb", glb(gltf_json(R"({"byteLength": 204})"), bin));
+    const Flat flat = gltf_flat();
+    REQUIRE(flat.triangles.size() == 22);
+    write(dir / "flat.obj", flat.obj());
+    const Scene obj = load_scene((dir / "flat.obj").string());
+
+    for (const char* name : {"embedded.gltf", "external.gltf", "binary.glb"}) {
+        INFO(name);
+        const Scene g = load_scene((dir / name).string());
+        require_same_triangles(g, obj, 1e-5);
+        CHECK(require_same_hits(g, obj, g.camera, 1e-5) > 100);
+        // The first perspective camera: at (0, 3, 10) looking down -z, 768 x 512.
+        CHECK(glm::length(g.camera.from - Vec3f(0, 3, 10)) < 1e-6f);
+        CHECK(glm::length(glm::normalize(g.camera.at - g.camera.from) - Vec3f(0, 0, -1)) < 1e-6f);
+        CHECK(g.camera.width == 768);
+        CHECK(g.camera.height == 512);
+        const double fov = 2.0 * std::atan(std::tan(0.4) * 511.0 / 512.0) * 180.0 / M_PI;
+        CHECK(g.camera.fov_deg == Approx(fov).epsilon(1e-6));
+        REQUIRE(g.lights.size() == 1);
+        CHECK(glm::length(g.lights[0].position - Vec3f(0, 10, 0)) < 1e-6f);
+        CHECK(g.lights[0].color == Vec3f(2, 1, 0.5f));
+        CHECK(g.materials[g.prims.material(0)].color == Vec3f(0.2f, 0.4f, 0.6f));
+        CHECK(g.materials[g.prims.material(8)].color == Vec3f(1, 1, 0));
+        CHECK(g.prims.material(12) == g.prims.material(0)); // mesh 0 again
+        CHECK(g.prims.material(16) == 0);                   // no material: the default
+        for (const char* w : {"extension KHR_materials_clearcoat", "textures", "primitive mode 1",
+                              "KHR_lights_punctual spot light"})
+            CHECK(has_warning(g, w));
+    }
+}
+
+TEST_CASE("glTF: malformed files are InputErrors naming the file and where",
+          "[scene_formats][gltf]") {
+    const fs::path dir = temp_dir("gltf_bad");
+    const std::string bin = gltf_buffer();
+    write(dir / "buf.bin", bin);
+    const std::string good = gltf_json(R"({"byteLength": 204, "uri": "buf.bin"})");
+    auto variant = [&](const std::string& from, const std::string& to) {
+        const size_t at = good.find(from);
+        REQUIRE(at != std::string::npos);
+        return good.substr(0, at) + to + good.substr(at + from.size());
+    };
+    struct Case {
+        std::string text;
+        const char* what;
+        int line;
+    };
+    const std::vector<Case> cases = {
+        {"{\n  \"asset\": {\"version\": \"2.0\"},\n  \"nodes\": [,]\n}\n", "syntax error", 3},
+        {variant(R"("count": 12, "type": "SCALAR"},
+    {"bufferView": 2)",
+                 R"("count": 13, "type": "SCALAR"},
+    {"bufferView": 2)"),
+         "/accessors/1: accessor exceeds its bufferView", 0},
+        {variant("\"byteOffset\": 132, \"byteLength\": 72",
+                 "\"byteOffset\": 200, \"byteLength\": 72"),
+         "/bufferViews/4: bufferView exceeds its buffer", 0},
+        {variant("\"children\": [3]", "\"children\": [0]"), "/nodes/0: node hierarchy has a cycle",
+         0},
+        {variant("{\"mesh\": 1, \"translation\"", "{\"mesh\": 7, \"translation\""),
+         "/nodes/3/mesh: mesh index out of range", 0},
+        {variant("\"uri\": \"buf.bin\"", "\"uri\": \"missing.bin\""), "glTF:", 0},
+    };
+    int k = 0;
+    for (const Case& c : cases) {
+        const std::string path = (dir / ("bad" + std::to_string(k++) + ".gltf")).string();
+        write(path, c.text);
+        INFO(path);
+        const InputError e = load_error(path);
+        CHECK(e.file() == path);
+        CHECK(e.line() == c.line);
+        CHECK(std::string(e.what()).find(c.what) != std::string::npos);
+    }
+    // Index out of range (u8 index 9 into 4 vertices): the primitive's indices pointer.
+    std::string bad_bin = bin;
+    bad_bin[72] = 9;
+    write(dir / "bad_index.glb", glb(gltf_json(R"({"byteLength": 204})"), bad_bin));
+    const InputError e = load_error((dir / "bad_index.glb").string());
+    CHECK(std::string(e.what()).find("/meshes/1/primitives/0/indices: index out of range") !=
+          std::string::npos);
+    // A truncated .glb and garbage: errors, not crashes.
+    const std::string whole = glb(gltf_json(R"({"byteLength": 204})"), bin);
+    for (size_t cut : {size_t(7), size_t(30), whole.size() / 2, whole.size() - 3}) {
+        write(dir / "cut.glb", whole.substr(0, cut));
+        INFO("cut at " << cut);
+        CHECK(load_error((dir / "cut.glb").string()).file() == (dir / "cut.glb").string());
+    }
+    const test::CommandResult r = test::run_cli("info " + (dir / "bad0.gltf").string());
+    CHECK(r.exit_code == 2);
+    CHECK(r.output.find("bad0.gltf:3:") != std::string::npos);
+}
+
+TEST_CASE("glTF and pbrt-v4: corrupted bytes give InputErrors, never a crash",
+          "[scene_formats][gltf][pbrt]") {
+    const fs::path dir = temp_dir("corrupt");
+    const std::string whole = glb(gltf_json(R"({"byteLength": 204})"), gltf_buffer());
+    Flat flat;
+    const std::string pbrt = write_pbrt_scene(dir, flat);
+    std::ifstream in(pbrt, std::ios::binary);
+    const std::string pbrt_text((std::istreambuf_iterator<char>(in)), {});
+    std::mt19937 rng(23);
+    int loaded = 0, rejected = 0;
+    for (int round = 0; round < 400; ++round) {
+        const bool is_glb = round % 2 == 0;
+        std::string bytes = is_glb ? whole : pbrt_text;
+        for (int k = 0; k < 1 + int(rng() % 4); ++k)
+            bytes[rng() % bytes.size()] = char(" \"[]01-9.eE\n#x\xff"[rng() % 16]);
+        const fs::path path = dir / (is_glb ? "c.glb" : "c.pbrt");
+        write(path, bytes);
+        try {
+            load_scene(path.string());
+            ++loaded;
+        } catch (const InputError& e) {
+            ++rejected;
+            CHECK(e.file().find(dir.string()) == 0);
+        }
+    }
+    CHECK(loaded + rejected == 400);
+    CHECK(rejected > 0);
 }

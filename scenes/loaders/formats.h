@@ -30,6 +30,8 @@ struct SceneFileStats {
 };
 /// pbrt-v4 scene file (scenes/README.md lists the subset); Include/Import resolved from `path`.
 SceneFileStats parse_pbrt(const std::string& path, Scene& scene, const LoadOptions& options);
+/// glTF 2.0 (.gltf with external or base64 buffers, .glb) through tinygltf.
+SceneFileStats parse_gltf(const std::string& path, Scene& scene, const LoadOptions& options);
 
 /// Read `path` and feed it to the parser its extension selects (.obj, .ply, .nff, optionally
 /// .gz). Used for bare meshes and for JSON "mesh" objects. Returns false for an NFF without a

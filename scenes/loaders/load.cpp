@@ -54,13 +54,15 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
         }
     }
     const std::string ext = scene_extension(arg);
-    if (ext != ".json" && ext != ".nff" && ext != ".obj" && ext != ".ply" && ext != ".pbrt")
-        throw InputError(arg, 0,
-                         "unknown scene type (expected .json, .nff, .obj, .ply, .pbrt, "
-                         "optionally .gz, "
-                         "or a generator spec: " +
-                             generator_usages() + ")",
-                         ext.empty() ? arg : ext);
+    if (ext != ".json" && ext != ".nff" && ext != ".obj" && ext != ".ply" && ext != ".pbrt" &&
+        ext != ".gltf" && ext != ".glb")
+        throw InputError(
+            arg, 0,
+            "unknown scene type (expected .json, .nff, .obj, .ply, .pbrt, .gltf, .glb, "
+            "optionally .gz, "
+            "or a generator spec: " +
+                generator_usages() + ")",
+            ext.empty() ? arg : ext);
     Scene scene;
     scene.source = arg;
     if (ext == ".json") {
@@ -69,6 +71,9 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
         parse_json_scene(text, arg, scene, options);
     } else if (ext == ".pbrt") {
         const SceneFileStats stats = parse_pbrt(arg, scene, options);
+        place_defaults(scene, arg, stats.has_camera);
+    } else if (ext == ".gltf" || ext == ".glb") {
+        const SceneFileStats stats = parse_gltf(arg, scene, options);
         place_defaults(scene, arg, stats.has_camera);
     } else {
         SceneBuilder builder(scene, arg, options.lenient);
