@@ -4,11 +4,11 @@
 #include "apps/commands.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "scenes/loaders/load.h"
 #include "core/rayfile.h"
 #include "integrators/effects.h"
 #include "integrators/whitted.h"
 #include "scenes/generators/spd.h"
+#include "scenes/loaders/load.h"
 
 #include <chrono>
 #include <cstdio>
@@ -89,6 +89,7 @@ Runner add_info_command(CLI::App& app) {
         const EffectSet fx = analyse_effects(scene, std::max(1, scene.settings.spp));
         json j;
         j["source"] = scene.source;
+        j["format"] = scene.format;
         j["primitives"] = {{"sphere", c.sphere},
                            {"cone", c.cone},
                            {"polygon", c.polygon},
@@ -96,6 +97,9 @@ Runner add_info_command(CLI::App& app) {
                            {"plane", c.plane}};
         j["triangles_after_triangulation"] = c.triangles_after_triangulation;
         j["degenerate_dropped"] = c.degenerate_dropped;
+        j["instances"] = c.instances;
+        j["unique_triangles"] = c.unique_triangles;
+        j["triangles_after_instancing"] = c.triangles_after_triangulation; // flattened
         j["accelerated_primitives"] = scene.prims.size();
         j["bounds"] = b.empty() ? json::array() : json::array({vec_json(b.lo), vec_json(b.hi)});
         j["lights"] = scene.lights.size();
@@ -126,12 +130,15 @@ Runner add_info_command(CLI::App& app) {
             std::cout << j.dump(2) << "\n";
             return kExitOk;
         }
-        std::cout << "scene      " << scene.source << "\n"
+        std::cout << "scene      " << scene.source << " (" << scene.format << ")\n"
                   << "primitives sphere " << c.sphere << ", cone " << c.cone << ", polygon "
                   << c.polygon << ", triangle " << c.triangle << ", plane " << c.plane << "\n"
                   << "triangles after triangulation " << c.triangles_after_triangulation
                   << " (zero-area dropped: " << c.degenerate_dropped << ")\n"
                   << "accelerated primitives " << scene.prims.size() << "\n";
+        if (c.instances)
+            std::cout << "instances  " << c.instances << " (unique triangles " << c.unique_triangles
+                      << ", after instancing " << c.triangles_after_triangulation << ")\n";
         if (!b.empty())
             std::cout << "bounds     [" << b.lo.x << ", " << b.lo.y << ", " << b.lo.z << "] - ["
                       << b.hi.x << ", " << b.hi.y << ", " << b.hi.z << "]\n";

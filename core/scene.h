@@ -107,6 +107,12 @@ struct SceneCounts {
     size_t sphere = 0, cone = 0, polygon = 0, triangle = 0, plane = 0;
     size_t triangles_after_triangulation = 0; ///< triangles in the PrimitiveSet
     size_t degenerate_dropped = 0;            ///< zero-area triangles dropped by the loader
+    /// Instanced formats (pbrt-v4 ObjectInstance, glTF mesh placements by nodes): the number of
+    /// placements, and the triangles as written once per object or mesh. Instances are
+    /// flattened, so the PrimitiveSet holds triangles_after_triangulation triangles. Other
+    /// formats: 0 instances and unique_triangles = triangles_after_triangulation.
+    size_t instances = 0;
+    size_t unique_triangles = 0;
 };
 
 /// Pixel filters, applied by filter importance sampling (Ernst et al. 2006): sample positions
@@ -126,6 +132,8 @@ struct RenderSettings {
 
 struct Scene {
     std::string source; ///< file name or generator spec it came from
+    /// Source format: "json", "nff", "obj", "ply", "pbrt", "gltf", "glb" or "generator".
+    std::string format;
     Camera camera;
     Vec3f background{0.0f};          ///< flat background (without `sky`)
     std::optional<SkyGradient> sky;  ///< background gradient, replaces `background`

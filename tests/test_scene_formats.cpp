@@ -7,6 +7,7 @@
 #include "support/test_support.h"
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -271,6 +272,24 @@ TEST_CASE("pbrt-v4: instances, nested transforms, Include and plymesh match the 
     CHECK(glm::length(pbrt.lights[0].position - Vec3f(0, 10, 0)) < 1e-6f);
     REQUIRE(pbrt.prims.material(0) < pbrt.materials.size());
     CHECK(pbrt.materials[pbrt.prims.material(0)].color == Vec3f(0.8f, 0.2f, 0.2f));
+
+    // Instances: the piece (4 triangles) placed 4 times, plus 2 + 2 triangles placed once.
+    CHECK(pbrt.format == "pbrt");
+    CHECK(pbrt.counts.instances == 4);
+    CHECK(pbrt.counts.unique_triangles == 8);
+    CHECK(pbrt.counts.triangles_after_triangulation == 20);
+    CHECK(obj.format == "obj");
+    CHECK(obj.counts.instances == 0);
+    CHECK(obj.counts.unique_triangles == 20);
+    const test::CommandResult info = test::run_cli("info --json " + path);
+    REQUIRE(info.exit_code == 0);
+    const size_t brace = info.output.find('{');
+    REQUIRE(brace != std::string::npos);
+    const nlohmann::json j = nlohmann::json::parse(info.output.substr(brace));
+    CHECK(j["format"] == "pbrt");
+    CHECK(j["instances"] == 4);
+    CHECK(j["unique_triangles"] == 8);
+    CHECK(j["triangles_after_instancing"] == 20);
 
     // Unsupported directives: one warning each, with file:line and the count.
     CHECK(has_warning(pbrt, "scene.pbrt:7: Sampler: not supported"));
@@ -538,6 +557,11 @@ TEST_CASE("glTF: base64, external and .glb buffers; hierarchy and reused meshes 
         CHECK(g.lights[0].color == Vec3f(2, 1, 0.5f));
         CHECK(g.materials[g.prims.material(0)].color == Vec3f(0.2f, 0.4f, 0.6f));
         CHECK(g.materials[g.prims.material(8)].color == Vec3f(1, 1, 0));
+        // Six mesh placements; meshes of 4 + 4 + 4 + 2 triangles stored once each.
+        CHECK(g.format == fs::path(name).extension().string().substr(1));
+        CHECK(g.counts.instances == 6);
+        CHECK(g.counts.unique_triangles == 14);
+        CHECK(g.counts.triangles_after_triangulation == 22);
         CHECK(g.prims.material(12) == g.prims.material(0)); // mesh 0 again
         CHECK(g.prims.material(16) == 0);                   // no material: the default
         for (const char* w : {"extension KHR_materials_clearcoat", "textures", "primitive mode 1",
@@ -572,8 +596,10 @@ TEST_CASE("glTF: malformed files are InputErrors naming the file and where",
         {variant("\"byteOffset\": 132, \"byteLength\": 72",
                  "\"byteOffset\": 200, \"byteLength\": 72"),
          "/bufferViews/4: bufferView exceeds its buffer", 0},
-        {variant("\"children\": [3]", "\"children\": [0]"), "/nodes/0: node hierarchy has a cycle",
+        {variant("\"children\": [3]", "\"children\": [0]"), "/nodes/0: a scene root has a parent",
          0},
+        {variant("\"children\": [3]", "\"children\": [3, 1]"),
+         "/nodes/1: node has more than one parent", 0},
         {variant("{\"mesh\": 1, \"translation\"", "{\"mesh\": 7, \"translation\""),
          "/nodes/3/mesh: mesh index out of range", 0},
         {variant("\"uri\": \"buf.bin\"", "\"uri\": \"missing.bin\""), "glTF:", 0},
@@ -634,4 +660,56 @@ TEST_CASE("glTF and pbrt-v4: corrupted bytes give InputErrors, never a crash",
     }
     CHECK(loaded + rejected == 400);
     CHECK(rejected > 0);
+}
+
+TEST_CASE("Flattening over the cap is refused up front, naming the figure",
+          "[scene_formats][pbrt][gltf]") {
+    const fs::path dir = temp_dir("cap");
+    LoadOptions small;
+    small.max_flatten_mb = 1; // 16384 triangles at kFlatBytesPerTriangle = 64
+    REQUIRE(flatten_cap_bytes(small) / kFlatBytesPerTriangle == 16384);
+    LoadOptions defaults;
+    CHECK(flatten_cap_bytes(defaults) > (uint64_t(64) << 20)); // a quarter of RAM here
+
+    std::ostringstream p, idx;
+    for (int t = 0; t < 5000; ++t) {
+        p << t << " 0 0 " << t + 1 << " 0 0 " << t << " 1 0 ";
+        idx << 3 * t << " " << 3 * t + 1 << " " << 3 * t + 2 << " ";
+    }
+    write(dir / "big.pbrt",
+          "WorldBegin\nObjectBegin \"strip\"\nShape \"trianglemesh\" \"point3 P\" [ " + p.str() +
+              "] \"integer indices\" [ " + idx.str() +
+              "]\nObjectEnd\n"
+              "ObjectInstance \"strip\"\nTranslate 0 0 1\n"
+              "ObjectInstance \"strip\"\nTranslate 0 0 1\n"
+              "ObjectInstance \"strip\"\nTranslate 0 0 1\n"
+              "ObjectInstance \"strip\"\n");
+    const std::string big = (dir / "big.pbrt").string();
+    CHECK(load_scene(big).prims.size() == 20000); // under the default cap
+    try {
+        load_scene(big, small);
+        FAIL("expected the flattening to be refused");
+    } catch (const InputError& e) {
+        CHECK(e.line() == 11); // the fourth ObjectInstance: 20000 > 16384
+        CHECK(std::string(e.what()).find("20000 triangles, ~2 MiB, over the flattening cap of 1 "
+                                         "MiB") != std::string::npos);
+    }
+
+    // glTF: mesh 0 promises 3,000,000 triangles, placed three times; refused before reading.
+    const std::string json = gltf_json(R"({"byteLength": 204})");
+    std::string huge = json;
+    const std::string from = R"("count": 12, "type": "SCALAR"},
+    {"bufferView": 2)";
+    huge.replace(huge.find(from), from.size(), R"("count": 9000000, "type": "SCALAR"},
+    {"bufferView": 2)");
+    write(dir / "huge.glb", glb(huge, gltf_buffer()));
+    try {
+        load_scene((dir / "huge.glb").string(), small);
+        FAIL("expected the flattening to be refused");
+    } catch (const InputError& e) {
+        CHECK(std::string(e.what()).find("flattening the instances needs") != std::string::npos);
+    }
+    // Without the small cap the same file fails on the accessor instead (it is malformed).
+    CHECK(std::string(load_error((dir / "huge.glb").string()).what()).find("/accessors/1") !=
+          std::string::npos);
 }

@@ -30,6 +30,8 @@ struct SceneFileStats {
 };
 /// pbrt-v4 scene file (scenes/README.md lists the subset); Include/Import resolved from `path`.
 SceneFileStats parse_pbrt(const std::string& path, Scene& scene, const LoadOptions& options);
+/// The InputError message refusing a flattening of `triangles` triangles over `cap_bytes`.
+std::string flatten_refusal(uint64_t triangles, uint64_t cap_bytes);
 /// glTF 2.0 (.gltf with external or base64 buffers, .glb) through tinygltf.
 SceneFileStats parse_gltf(const std::string& path, Scene& scene, const LoadOptions& options);
 

@@ -19,6 +19,9 @@ namespace accelbench::loader {
 
 namespace {
 
+/// Deeper node hierarchies are refused (the traversal recurses).
+constexpr int kMaxNodeDepth = 1000;
+
 /// Texture images are never decoded: tinygltf hands us the bytes, we keep nothing.
 bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
                 const unsigned char*, int, void*) {
@@ -36,8 +39,9 @@ Vec3f to_vec3f(const glm::dvec3& v) {
 class GltfReader {
 public:
     GltfReader(const tinygltf::Model& model, const std::string& file, Scene& scene,
-               SceneBuilder& builder)
-        : m_model(model), m_file(file), m_scene(scene), m_builder(builder) {}
+               SceneBuilder& builder, uint64_t flatten_cap)
+        : m_model(model), m_file(file), m_scene(scene), m_builder(builder),
+          m_flatten_cap(flatten_cap) {}
 
     SceneFileStats read() {
         for (const std::string& ext : m_model.extensionsUsed)
@@ -59,8 +63,38 @@ public:
             if (!roots.empty())
                 m_scene.warnings.push_back(m_file + ": no scene; drawing the root nodes");
         }
-        std::vector<bool> on_path(m_model.nodes.size(), false);
-        for (int r : roots) node(r, glm::dmat4(1.0), on_path, "/scenes");
+        // The hierarchy must be a forest (glTF 2.0 section 3.5.1): one parent per node, roots
+        // without one, each listed once; so every traversal below is linear.
+        const size_t nn = m_model.nodes.size();
+        std::vector<int> parent(nn, -1);
+        for (size_t i = 0; i < nn; ++i) {
+            for (int c : m_model.nodes[i].children) {
+                if (c < 0 || size_t(c) >= nn)
+                    fail(ptr("nodes", i) + "/children", "node index out of range",
+                         std::to_string(c));
+                if (parent[size_t(c)] != -1)
+                    fail(ptr("nodes", size_t(c)), "node has more than one parent",
+                         std::to_string(parent[size_t(c)]) + " and " + std::to_string(i));
+                parent[size_t(c)] = int(i);
+            }
+        }
+        std::vector<bool> listed(nn, false);
+        for (int r : roots) {
+            if (r < 0 || size_t(r) >= nn)
+                fail("/scenes", "node index out of range", std::to_string(r));
+            if (listed[size_t(r)]) fail(ptr("nodes", size_t(r)), "scene lists the node twice");
+            if (parent[size_t(r)] != -1)
+                fail(ptr("nodes", size_t(r)), "a scene root has a parent",
+                     std::to_string(parent[size_t(r)]));
+            listed[size_t(r)] = true;
+        }
+        std::vector<bool> on_path(nn, false);
+        // Up front: the flattened triangle count (the accessors' counts; errors come later).
+        uint64_t flat = 0;
+        for (int r : roots) flat += count_triangles(r, on_path, 0);
+        if (flat > m_flatten_cap / kFlatBytesPerTriangle)
+            throw InputError(m_file, 0, flatten_refusal(flat, m_flatten_cap));
+        for (int r : roots) node(r, glm::dmat4(1.0), on_path, "/scenes", 0);
         for (const auto& [what, count] : m_unsupported)
             m_scene.warnings.push_back(
                 m_file + ": " + what + ": not supported, ignored" +
@@ -119,11 +153,38 @@ private:
         return m;
     }
 
+    /// Triangles node `index` and its subtree place (0 for anything invalid or cyclic).
+    uint64_t count_triangles(int index, std::vector<bool>& on_path, int depth) const {
+        if (index < 0 || size_t(index) >= m_model.nodes.size() || on_path[size_t(index)] ||
+            depth > kMaxNodeDepth)
+            return 0;
+        const tinygltf::Node& n = m_model.nodes[size_t(index)];
+        uint64_t total = 0;
+        if (n.mesh >= 0 && size_t(n.mesh) < m_model.meshes.size()) {
+            for (const tinygltf::Primitive& prim : m_model.meshes[size_t(n.mesh)].primitives) {
+                if (prim.mode != TINYGLTF_MODE_TRIANGLES) continue;
+                int a = prim.indices;
+                if (a < 0) {
+                    const auto pos = prim.attributes.find("POSITION");
+                    a = pos == prim.attributes.end() ? -1 : pos->second;
+                }
+                if (a >= 0 && size_t(a) < m_model.accessors.size())
+                    total += m_model.accessors[size_t(a)].count / 3;
+            }
+        }
+        on_path[size_t(index)] = true;
+        for (int c : n.children) total += count_triangles(c, on_path, depth + 1);
+        on_path[size_t(index)] = false;
+        return total;
+    }
+
     void node(int index, const glm::dmat4& parent, std::vector<bool>& on_path,
-              const std::string& from) {
+              const std::string& from, int depth) {
         if (index < 0 || size_t(index) >= m_model.nodes.size())
             fail(from, "node index out of range", std::to_string(index));
         const std::string p = ptr("nodes", size_t(index));
+        if (depth > kMaxNodeDepth)
+            fail(p, "node hierarchy deeper than " + std::to_string(kMaxNodeDepth) + " levels");
         if (on_path[size_t(index)]) fail(p, "node hierarchy has a cycle");
         on_path[size_t(index)] = true;
         const tinygltf::Node& n = m_model.nodes[size_t(index)];
@@ -137,7 +198,7 @@ private:
             point_light(light->second.Get("light").GetNumberAsInt(), world, p);
         if (n.skin >= 0) unsupported("skins");
         if (!n.weights.empty()) unsupported("morph targets");
-        for (int c : n.children) node(c, world, on_path, p + "/children");
+        for (int c : n.children) node(c, world, on_path, p + "/children", depth + 1);
         on_path[size_t(index)] = false;
     }
 
@@ -349,6 +410,7 @@ private:
     std::vector<uint32_t> m_materials;
     std::map<std::string, size_t> m_unsupported;
     std::map<int, size_t> m_mesh_triangles;
+    uint64_t m_flatten_cap;
     size_t m_instances = 0;
     bool m_has_camera = false;
 };
@@ -404,7 +466,7 @@ SceneFileStats parse_gltf(const std::string& path, Scene& scene, const LoadOptio
                          "glTF: " + trim(err.empty() ? "tinygltf could not load it" : err));
     if (!warn.empty()) scene.warnings.push_back(path + ": tinygltf: " + trim(warn));
     SceneBuilder builder(scene, path, options.lenient);
-    GltfReader reader(model, path, scene, builder);
+    GltfReader reader(model, path, scene, builder, flatten_cap_bytes(options));
     const SceneFileStats stats = reader.read();
     builder.finish();
     return stats;

@@ -8,8 +8,25 @@
 
 #include <algorithm>
 
+#include <unistd.h>
+
 namespace accelbench {
+
+uint64_t flatten_cap_bytes(const LoadOptions& options) {
+    if (options.max_flatten_mb > 0) return options.max_flatten_mb << 20;
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page <= 0) return uint64_t(4) << 30;
+    return uint64_t(pages) * uint64_t(page) / 4;
+}
+
 namespace loader {
+
+std::string flatten_refusal(uint64_t triangles, uint64_t cap_bytes) {
+    const uint64_t mb = (triangles * kFlatBytesPerTriangle + (1u << 20) - 1) >> 20;
+    return "flattening the instances needs " + std::to_string(triangles) + " triangles, ~" +
+           std::to_string(mb) + " MiB, over the flattening cap of " +
+           std::to_string(cap_bytes >> 20) + " MiB (LoadOptions::max_flatten_mb)";
+}
 
 bool load_geometry_file(const std::string& path, SceneBuilder& builder, Role role) {
     const std::string ext = scene_extension(path);
@@ -29,7 +46,10 @@ bool load_geometry_file(const std::string& path, SceneBuilder& builder, Role rol
 
 /// A scene file without a camera gets the default framing (keeping its resolution); one
 /// without point lights gets the default light (area lights are emission only here).
-static void place_defaults(Scene& scene, const std::string& file, bool has_camera) {
+static void place_defaults(Scene& scene, const std::string& file, const SceneFileStats& stats) {
+    scene.counts.instances = stats.instances;
+    scene.counts.unique_triangles = stats.unique_triangles;
+    const bool has_camera = stats.has_camera;
     Bounds3f b = scene.bounds();
     if (b.empty()) b.extend(Vec3f(0.0f));
     if (!has_camera) {
@@ -48,7 +68,10 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
     using namespace loader;
     if (const GeneratorEntry* gen = GeneratorRegistry::instance().find_spec(arg)) {
         try {
-            return gen->make(arg, options);
+            Scene scene = gen->make(arg, options);
+            scene.format = "generator";
+            scene.counts.unique_triangles = scene.counts.triangles_after_triangulation;
+            return scene;
         } catch (const UsageError& e) {
             throw InputError(arg, 0, e.what());
         }
@@ -65,16 +88,17 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
             ext.empty() ? arg : ext);
     Scene scene;
     scene.source = arg;
+    scene.format = ext.substr(1);
     if (ext == ".json") {
         const std::string text = read_file(arg);
         if (text.empty()) throw InputError(arg, 0, "empty file");
         parse_json_scene(text, arg, scene, options);
     } else if (ext == ".pbrt") {
         const SceneFileStats stats = parse_pbrt(arg, scene, options);
-        place_defaults(scene, arg, stats.has_camera);
+        place_defaults(scene, arg, stats);
     } else if (ext == ".gltf" || ext == ".glb") {
         const SceneFileStats stats = parse_gltf(arg, scene, options);
-        place_defaults(scene, arg, stats.has_camera);
+        place_defaults(scene, arg, stats);
     } else {
         SceneBuilder builder(scene, arg, options.lenient);
         const bool had_view = load_geometry_file(arg, builder, Role::Scene);
@@ -90,6 +114,8 @@ Scene load_scene(const std::string& arg, const LoadOptions& options) {
             scene.warnings.push_back(arg + ": no viewpoint ('v'); framing the scene bounds");
         }
     }
+    if (ext != ".pbrt" && ext != ".gltf" && ext != ".glb")
+        scene.counts.unique_triangles = scene.counts.triangles_after_triangulation;
     if (scene.prims.empty() && scene.planes.empty())
         scene.warnings.push_back(arg + ": the scene has no primitives");
     return scene;

@@ -12,7 +12,19 @@ struct LoadOptions {
     /// false (default): a non-finite number or an out-of-range index is an InputError.
     /// true: the primitive containing it is dropped, counted in one warning line.
     bool lenient = false;
+    /// Instanced scenes (pbrt-v4, glTF) are flattened into the PrimitiveSet; a flattening whose
+    /// estimate (kFlatBytesPerTriangle per triangle) exceeds this many MiB is refused with an
+    /// InputError naming the figure, before the memory is allocated. 0: a quarter of the
+    /// physical memory.
+    uint64_t max_flatten_mb = 0;
 };
+
+/// Bytes per flattened triangle in the flattening estimate: its TriangleData (36), kind,
+/// local index and material in the PrimitiveSet (9), rounded up for the vectors' growth.
+constexpr uint64_t kFlatBytesPerTriangle = 64;
+
+/// The flattening cap of `options` in bytes (a quarter of the physical memory by default).
+uint64_t flatten_cap_bytes(const LoadOptions& options);
 
 /// Load a SCENE argument: a JSON scene (.json), an NFF file (.nff), a bare mesh (.obj, .ply),
 /// each optionally gzip-compressed (.gz), or a generator spec "spd:NAME[:SIZE]". A bare mesh

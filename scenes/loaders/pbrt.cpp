@@ -234,8 +234,10 @@ Vec3f to_vec3f(const glm::dvec3& v) {
 
 class PbrtParser {
 public:
-    PbrtParser(Scene& scene, SceneBuilder& builder, const std::string& main_file)
-        : m_scene(scene), m_builder(builder), m_main_dir(directory_of(main_file)) {}
+    PbrtParser(Scene& scene, SceneBuilder& builder, const std::string& main_file,
+               uint64_t flatten_cap)
+        : m_scene(scene), m_builder(builder), m_main_dir(directory_of(main_file)),
+          m_flatten_cap(flatten_cap) {}
 
     void parse_file(const std::string& path, int depth) {
         if (depth > kMaxIncludeDepth)
@@ -834,6 +836,10 @@ private:
         const auto it = m_objects.find(name);
         if (it == m_objects.end())
             tok.fail(line, "ObjectInstance of an object not defined before it", name);
+        // Refused before the memory is taken: the PrimitiveSet after this instance.
+        const uint64_t after = uint64_t(m_scene.prims.size()) + it->second.triangles;
+        if (after > m_flatten_cap / kFlatBytesPerTriangle)
+            tok.fail(line, flatten_refusal(after, m_flatten_cap), name);
         if (m_instanced.insert(name).second) m_unique_triangles += it->second.triangles;
         ++m_instances;
         for (const StoredShape& s : it->second.shapes) emit(s, m_state.ctm * s.ctm);
@@ -884,6 +890,7 @@ private:
     Scene& m_scene;
     SceneBuilder& m_builder;
     std::string m_main_dir;
+    uint64_t m_flatten_cap;
     GraphicsState m_state;
     std::vector<Saved> m_attributes;
     std::string m_attr_file;
@@ -908,7 +915,7 @@ private:
 
 SceneFileStats parse_pbrt(const std::string& path, Scene& scene, const LoadOptions& options) {
     SceneBuilder builder(scene, path, options.lenient);
-    PbrtParser parser(scene, builder, path);
+    PbrtParser parser(scene, builder, path, flatten_cap_bytes(options));
     parser.parse_file(path, 0);
     parser.finish();
     builder.finish();
