@@ -713,3 +713,21 @@ TEST_CASE("Flattening over the cap is refused up front, naming the figure",
     CHECK(std::string(load_error((dir / "huge.glb").string()).what()).find("/accessors/1") !=
           std::string::npos);
 }
+
+TEST_CASE("pbrt-v4: Include falls back to the main file's directory; Import keeps its state local",
+          "[scene_formats][pbrt]") {
+    const fs::path dir = temp_dir("pbrt_inc");
+    const std::string tri = "Shape \"trianglemesh\" \"point3 P\" [ 0 0 0  1 0 0  0 1 0 ]\n";
+    write(dir / "main.pbrt", "WorldBegin\nInclude \"geo/a.pbrt\"\nImport \"geo/c.pbrt\"\n" + tri);
+    // geo/a.pbrt names geo/b.pbrt relative to the main file (pbrt-v4's rule), not to itself.
+    write(dir / "geo/a.pbrt", "Translate 5 0 0\nInclude \"geo/b.pbrt\"\n");
+    write(dir / "geo/b.pbrt", tri);
+    write(dir / "geo/c.pbrt", "Translate 0 7 0\nMaterial \"conductor\"\n" + tri);
+    const Scene s = load_scene((dir / "main.pbrt").string());
+    REQUIRE(s.prims.size() == 3);
+    CHECK(s.prims.triangle(0).v0 == Vec3f(5, 0, 0));    // Include's Translate
+    CHECK(s.prims.triangle(1).v0 == Vec3f(5, 7, 0));    // Import sees it too
+    CHECK(s.materials[s.prims.material(1)].ks == 1.0f); // the conductor inside
+    CHECK(s.prims.triangle(2).v0 == Vec3f(5, 0, 0));    // Import's Translate ends
+    CHECK(s.prims.material(2) == 0);                    // and its material
+}
