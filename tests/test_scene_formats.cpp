@@ -302,6 +302,8 @@ TEST_CASE("pbrt-v4: plain LookAt is mirrored (warning), spheres, materials, area
     write(dir / "s.pbrt", "LookAt 0 0 5  0 0 0  0 1 0\n"
                           "Camera \"perspective\"\n"
                           "WorldBegin\n"
+                          "AttributeBegin\n  CoordSysTransform \"camera\"\n"
+                          "  LightSource \"point\" \"point3 from\" [ 0 0 -1 ]\nAttributeEnd\n"
                           "MakeNamedMaterial \"glass\" \"string type\" \"dielectric\" "
                           "\"float eta\" 1.5\n"
                           "AttributeBegin\n"
@@ -318,8 +320,10 @@ TEST_CASE("pbrt-v4: plain LookAt is mirrored (warning), spheres, materials, area
                           "Shape \"curve\" \"point3 P\" [ 0 0 0 1 1 1 2 2 2 3 3 3 ]\n");
     const Scene s = load_scene((dir / "s.pbrt").string());
     CHECK(has_warning(s, "mirrored"));
-    CHECK(has_warning(s, "s.pbrt:17: Shape \"curve\": not supported"));
-    CHECK(has_warning(s, "no point light"));
+    CHECK(has_warning(s, "s.pbrt:21: Shape \"curve\": not supported"));
+    // The light in camera space: (0, 0, -1) is one unit behind the camera at (0, 0, 5).
+    REQUIRE(s.lights.size() == 1);
+    CHECK(glm::length(s.lights[0].position - Vec3f(0, 0, 6)) < 1e-6f);
     REQUIRE(s.prims.size() == 3);
     REQUIRE(s.prims.kind(0) == PrimKind::Sphere);
     CHECK(glm::length(s.prims.sphere(0).center - Vec3f(1, 2, 3)) < 1e-6f);
@@ -730,4 +734,10 @@ TEST_CASE("pbrt-v4: Include falls back to the main file's directory; Import keep
     CHECK(s.materials[s.prims.material(1)].ks == 1.0f); // the conductor inside
     CHECK(s.prims.triangle(2).v0 == Vec3f(5, 0, 0));    // Import's Translate ends
     CHECK(s.prims.material(2) == 0);                    // and its material
+    // No camera, no point light: the bounds are framed and the default light placed.
+    CHECK(has_warning(s, "no perspective camera; framing the scene bounds"));
+    CHECK(has_warning(s, "no point light; placing the default light"));
+    CHECK(s.lights.size() == 1);
+    CHECK(s.camera.width == 1280); // pbrt's default film
+    CHECK(s.camera.height == 720);
 }

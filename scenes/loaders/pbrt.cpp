@@ -237,7 +237,11 @@ public:
     PbrtParser(Scene& scene, SceneBuilder& builder, const std::string& main_file,
                uint64_t flatten_cap)
         : m_scene(scene), m_builder(builder), m_main_dir(directory_of(main_file)),
-          m_flatten_cap(flatten_cap) {}
+          m_flatten_cap(flatten_cap) {
+        m_scene.camera.width = 1280; // pbrt's default film
+        m_scene.camera.height = 720;
+        update_fov();
+    }
 
     void parse_file(const std::string& path, int depth) {
         if (depth > kMaxIncludeDepth)
@@ -472,6 +476,16 @@ private:
                 m_state.ctm = m;
             else
                 concat(m);
+        } else if (d == "CoordinateSystem") {
+            m_coordinate_systems[string_arg(tok, "coordinate system name")] = m_state.ctm;
+        } else if (d == "CoordSysTransform") {
+            const std::string name = string_arg(tok, "coordinate system name");
+            const auto it = m_coordinate_systems.find(name);
+            if (it == m_coordinate_systems.end())
+                warn(tok.file(), line,
+                     "CoordSysTransform: unknown coordinate system '" + name + "', ignored");
+            else
+                m_state.ctm = it->second;
         } else if (d == "Identity") {
             m_state.ctm = glm::dmat4(1.0);
         } else if (d == "AttributeBegin" || d == "TransformBegin") {
@@ -615,6 +629,7 @@ private:
                  "camera frame is left-handed as pbrt-v4 defines it (no 'Scale -1 1 1'): "
                  "AccelBench's image is pbrt's mirrored left to right");
         m_has_camera = true;
+        m_coordinate_systems["camera"] = world_from_camera; // as pbrt-v4 names it
         update_fov();
     }
 
@@ -905,6 +920,7 @@ private:
     std::map<std::string, ObjectDef> m_objects;
     std::set<std::string> m_instanced;
     std::map<std::string, uint32_t> m_named_materials;
+    std::map<std::string, glm::dmat4> m_coordinate_systems;
     std::map<std::tuple<uint32_t, float, float, float>, uint32_t> m_emissive;
     std::map<std::string, Unsupported> m_unsupported;
     size_t m_instances = 0;
