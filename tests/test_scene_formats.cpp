@@ -741,3 +741,23 @@ TEST_CASE("pbrt-v4: Include falls back to the main file's directory; Import keep
     CHECK(s.camera.width == 1280); // pbrt's default film
     CHECK(s.camera.height == 720);
 }
+
+TEST_CASE("pbrt-v4: fov spans the shorter image axis (a portrait film widens our vertical fov)",
+          "[scene_formats][pbrt]") {
+    const fs::path dir = temp_dir("pbrt_fov");
+    write(dir / "tall.pbrt",
+          "Film \"rgb\" \"integer xresolution\" 100 \"integer yresolution\" 200\n"
+          "Scale -1 1 1\nLookAt 0 0 5  0 0 0  0 1 0\n"
+          "Camera \"perspective\" \"float fov\" 30\nWorldBegin\n"
+          "Shape \"sphere\"\n");
+    const Scene s = load_scene((dir / "tall.pbrt").string());
+    // Horizontal half-extent tan(15 deg) over 100 columns; vertical twice that over 200 rows,
+    // ours measured between the centres of rows 0 and 199.
+    const double expected =
+        2.0 * std::atan(std::tan(15.0 * M_PI / 180.0) * 2.0 * 199.0 / 200.0) * 180.0 / M_PI;
+    CHECK(s.camera.fov_deg == Approx(expected).epsilon(1e-6));
+    // The pixel pitch is the same both ways: the edge column's ray makes pbrt's angle.
+    const Ray edge = s.camera.generate(0.0f, 100.0f);
+    const double angle = std::acos(double(glm::dot(edge.direction, Vec3f(0, 0, -1))));
+    CHECK(angle * 180.0 / M_PI == Approx(15.0).epsilon(1e-4));
+}
