@@ -3,6 +3,7 @@
 #include "apps/commands.h"
 #include "core/errors.h"
 #include "scenes/generators/registry.h"
+#include "scenes/loaders/load.h"
 
 #include <iostream>
 #include <map>
@@ -10,13 +11,20 @@
 int main(int argc, char** argv) {
     using namespace accelbench;
     CLI::App cli{"AccelBench: a testbed for ray-tracing acceleration structures.\n"
-                 "SCENE is a JSON scene, an NFF file, a bare mesh (OBJ, PLY, optionally .gz), or "
-                 "a\ngenerator spec (registered: " +
+                 "SCENE is a JSON scene, an NFF file, a pbrt-v4 scene (.pbrt), a glTF 2.0 scene\n"
+                 "(.gltf, .glb), a bare mesh (OBJ, PLY, optionally .gz), or a generator spec\n"
+                 "(registered: " +
                      generator_usages() +
                      ").\nExit codes: 0 ok, 1 a check failed, 2 bad input or usage.",
                  "accelbench"};
     cli.require_subcommand(1);
     app::add_plugin_option(cli); // global --plugin PATH.so (issue #10)
+    uint64_t max_flatten_mb = 0;
+    cli.add_option("--max-flatten-mb", max_flatten_mb,
+                   "Refuse (exit 2, with the figure) to flatten an instanced scene (pbrt-v4 "
+                   "ObjectInstance, glTF nodes) whose triangles would take more than this many "
+                   "MiB (default: a quarter of the RAM)")
+        ->check(CLI::Range(uint64_t(1), uint64_t(1) << 40));
     std::map<CLI::App*, app::Runner> runners;
     auto add = [&](app::Runner (*adder)(CLI::App&)) {
         const size_t before = cli.get_subcommands({}).size();
@@ -45,6 +53,7 @@ int main(int argc, char** argv) {
         return app::kExitBadInput;
     }
     try {
+        set_default_max_flatten_mb(max_flatten_mb);
         app::load_plugins(); // after parsing: a bad plugin is a clear error, exit 2
         for (auto& [sub, run] : runners)
             if (sub->parsed()) return run();

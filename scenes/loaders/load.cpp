@@ -12,8 +12,17 @@
 
 namespace accelbench {
 
+namespace {
+uint64_t g_default_max_flatten_mb = 0;
+} // namespace
+
+void set_default_max_flatten_mb(uint64_t mb) {
+    g_default_max_flatten_mb = mb;
+}
+
 uint64_t flatten_cap_bytes(const LoadOptions& options) {
     if (options.max_flatten_mb > 0) return options.max_flatten_mb << 20;
+    if (g_default_max_flatten_mb > 0) return g_default_max_flatten_mb << 20;
     const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
     if (pages <= 0 || page <= 0) return uint64_t(4) << 30;
     return uint64_t(pages) * uint64_t(page) / 4;
@@ -25,7 +34,8 @@ std::string flatten_refusal(uint64_t triangles, uint64_t cap_bytes) {
     const uint64_t mb = (triangles * kFlatBytesPerTriangle + (1u << 20) - 1) >> 20;
     return "flattening the instances needs " + std::to_string(triangles) + " triangles, ~" +
            std::to_string(mb) + " MiB, over the flattening cap of " +
-           std::to_string(cap_bytes >> 20) + " MiB (LoadOptions::max_flatten_mb)";
+           std::to_string(cap_bytes >> 20) +
+           " MiB (--max-flatten-mb; default a quarter of the RAM)";
 }
 
 bool load_geometry_file(const std::string& path, SceneBuilder& builder, Role role) {

@@ -23,8 +23,12 @@ struct LoadOptions {
 /// local index and material in the PrimitiveSet (9), rounded up for the vectors' growth.
 constexpr uint64_t kFlatBytesPerTriangle = 64;
 
-/// The flattening cap of `options` in bytes (a quarter of the physical memory by default).
+/// The flattening cap of `options` in bytes: options.max_flatten_mb when set, else the
+/// process default (set_default_max_flatten_mb: the command line's --max-flatten-mb), else a
+/// quarter of the physical memory.
 uint64_t flatten_cap_bytes(const LoadOptions& options);
+/// The process-wide cap for loads whose options leave max_flatten_mb at 0 (0: a quarter of RAM).
+void set_default_max_flatten_mb(uint64_t mb);
 
 /// Load a SCENE argument: a JSON scene (.json), an NFF file (.nff), a bare mesh (.obj, .ply),
 /// each optionally gzip-compressed (.gz), or a generator spec "spd:NAME[:SIZE]". A bare mesh
