@@ -51,11 +51,12 @@ TEST_CASE("stadium:N[:SEED] is one huge triangle and N tiny ones in the unit cub
         CHECK_THROWS_AS(load_scene(bad), InputError);
 }
 
-TEST_CASE("kdtree and octree resolve a dense cluster in a huge scene, bit-identical to linear") {
+TEST_CASE(
+    "kdtree, bsp and octree resolve a dense cluster in a huge scene, bit-identical to linear") {
     const size_t n = test::scaled(20000);
     const Scene scene = load_scene("stadium:" + std::to_string(n));
     const std::vector<Ray> rays = cluster_rays(scene, 512);
-    for (const char* spec : {"kdtree", "octree"}) {
+    for (const char* spec : {"kdtree", "bsp", "octree"}) {
         INFO(spec);
         const auto inst = test::build(spec, scene.prims);
         const test::CheckReport report = test::check_against_linear(*inst.accel, scene.prims, rays);
@@ -67,8 +68,9 @@ TEST_CASE("kdtree and octree resolve a dense cluster in a huge scene, bit-identi
             Hit hit;
             inst.accel->intersect(ray, hit, &stats);
         }
-        // Before issue 21 both tested all N triangles per ray (a global pad or margin wider
-        // than the cluster); a resolved cluster needs a few dozen.
+        // Before issue 21 all three tested all N triangles per ray (a global pad or margin wider
+        // than the cluster; bsp also a scene-wide classification tolerance under which its
+        // tree could not split the cluster); a resolved cluster needs a few dozen.
         const double tests_per_ray = double(stats.intersection_tests) / double(rays.size());
         INFO("tests per ray " << tests_per_ray);
         CHECK(tests_per_ray < 0.01 * double(n));

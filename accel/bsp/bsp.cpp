@@ -181,7 +181,6 @@ public:
         begin_build(prims, m_max_depth_param, 1.3); // Havran's 8 + 1.3 log2 N
         m_axis_splits = m_free_splits = 0;
         const uint32_t n = uint32_t(prims.size());
-        m_tolerance = double(m_scene_abs) * 0x1p-21;
 
         // Classification points: a triangle's vertices (the exact hull), else its box corners.
         m_point_first.assign(n + 1, 0);
@@ -201,6 +200,11 @@ public:
             }
         }
         m_point_first[n] = uint32_t(m_points.size());
+        m_point_abs.assign(n, 0.0);
+        for (uint32_t i = 0; i < n; ++i)
+            for (uint32_t j = m_point_first[i]; j < m_point_first[i + 1]; ++j)
+                for (int a = 0; a < 3; ++a)
+                    m_point_abs[i] = std::max(m_point_abs[i], std::fabs(m_points[j][a]));
 
         std::vector<uint32_t> ids(n);
         for (uint32_t i = 0; i < n; ++i) ids[i] = i;
@@ -218,6 +222,7 @@ public:
         finish_build(prims);
         std::vector<Vec3d>().swap(m_points);
         std::vector<uint32_t>().swap(m_point_first);
+        std::vector<double>().swap(m_point_abs);
         m_build_seconds = clock.seconds();
     }
 
@@ -238,18 +243,22 @@ private:
     void check_memory() const { SplitTreeAccelerator::check_memory("bsp"); }
 
     /// Side of primitive `id`: 0 both, 1 below only, 2 above only, 3 flat in the plane (within
-    /// the tolerance). Touching a side within the tolerance counts as that side only.
+    /// the tolerance). Touching a side within the tolerance counts as that side only. The
+    /// tolerance is the primitive's own, 2^-21 max(|d|, largest |coordinate| of its points):
+    /// the rounding of a float plane through its vertices is relative to these. It was
+    /// 2^-21 x the scene's magnitude, under which every triangle of the stadium's 1-unit
+    /// cluster lay flat in every plane (README, "Local pads and tolerance").
     int classify(uint32_t id, const Vec3d& n, double d) const {
+        const double tol = std::max(std::fabs(d), m_point_abs[id]) * 0x1p-21;
         double lo = kInf, hi = -kInf;
         for (uint32_t j = m_point_first[id]; j < m_point_first[id + 1]; ++j) {
             const double s = glm::dot(n, m_points[j]) - d;
             lo = std::min(lo, s);
             hi = std::max(hi, s);
         }
-        const double tol = m_tolerance;
         if (lo >= -tol && hi <= tol) return 3;
         // Lying within tol of one closed side (touching the plane included) puts it on that
-        // side only, as the kd-tree does; the traversal pad (>= 32 tol) keeps this safe.
+        // side only, as the kd-tree does; the traversal pad (>= 32 tol, README) keeps this safe.
         if (hi <= tol) return 1;
         if (lo >= -tol) return 2;
         return 0;
@@ -438,7 +447,12 @@ private:
         build_node(above_cell, a, ids_a, depth + 1);
     }
 
-    /// The node layout as traverse_split_tree sees it: the ray-plane distance per node.
+    /// The bound on a plane's coordinates that the rounding of its distance is relative to
+    /// (with |o| and the primitives' magnitude; README, "Local pads and tolerance").
+    static float plane_abs(const BspNode& node) { return std::fabs(node.offset); }
+
+    /// The node layout as traverse_split_tree sees it: the ray-plane distance per node, with
+    /// the local pads of split_tree.h.
     struct TreeView : SplitTreeNodes<BspNode> {
         void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
             const BspNode& n = nodes[idx];
@@ -446,6 +460,7 @@ private:
             const Vec3f& d = r.ray.direction;
             s_o = n.normal[0] * o.x + n.normal[1] * o.y + n.normal[2] * o.z - n.offset;
             inv = 1.0f / (n.normal[0] * d.x + n.normal[1] * d.y + n.normal[2] * d.z);
+            pads.scale(idx, s_o, inv);
         }
     };
 
@@ -457,7 +472,8 @@ private:
     // Build state and result beyond the base's.
     std::vector<Vec3d> m_points;
     std::vector<uint32_t> m_point_first;
-    double m_tolerance = 0.0, m_scale = 1.0, m_root_area = 0.0;
+    std::vector<double> m_point_abs; ///< per primitive: largest |coordinate| of its points
+    double m_scale = 1.0, m_root_area = 0.0;
     uint64_t m_axis_splits = 0, m_free_splits = 0;
 };
 

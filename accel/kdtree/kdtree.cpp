@@ -31,11 +31,6 @@ struct KdNode {
 static_assert(sizeof(KdNode) == 8);
 
 constexpr uint32_t kMaxPayload = (1u << 30) - 1;
-/// Local pads are at least this share of the scene's (2^-20: c <= 2^20 keeps s / c_inv finite).
-constexpr float kMinLocalShare = 0x1p-20f;
-/// A subtree gets its own pad only when its magnitude is below this share of the scene's.
-constexpr float kLocalPadShrink = 0x1p-8f;
-
 enum EventType : uint8_t { kEnd = 0, kPlanar = 1, kStart = 2 };
 
 /// A primitive's clipped box starts, ends or lies flat at `pos` on `axis` (Wald & Havran 4.2).
@@ -172,8 +167,7 @@ public:
         }
         std::sort(events.begin(), events.end(), event_less);
         build_node(m_bounds, ids, events, 0);
-        compute_local_magnitudes(prims);
-        finish_build(prims);
+        finish_build(prims); // with the local pads (split_tree.h)
         m_side.clear();
         m_side.shrink_to_fit();
         m_build_seconds = clock.seconds();
@@ -182,69 +176,15 @@ public:
     AccelInfo info() const override {
         AccelInfo info = tree_info();
         info.extra["empty_leaves"] = double(m_empty_leaves);
-        // Not yet in `bytes` (tests/test_kdtree_bsp.cpp pins its layout formula): reported apart.
-        info.extra["local_pad_bytes"] = double(m_local_abs.size() * sizeof(float));
         return info;
     }
 
 private:
     friend class SplitTreeAccelerator<KdTreeAccel, KdNode>;
-    friend class LeafAccelerator<KdTreeAccel>;
 
-    /// The shared query (accel/api/traversal_stack.h) with a TreeView that knows each
-    /// subtree's magnitude (compute_local_magnitudes).
-    template <bool kStats, bool kAny, LeafMode kMode>
-    bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
-        const float ray_abs = std::max(
-            {std::fabs(r.ray.origin.x), std::fabs(r.ray.origin.y), std::fabs(r.ray.origin.z)});
-        const float pad = split_tree_pad(r, m_scene_abs);
-        const TreeView view{{m_nodes.data()},
-                            m_local_pads ? m_local_abs.data() : nullptr,
-                            ray_abs,
-                            pad,
-                            m_scene_abs};
-        return query_split_tree<kStats, kAny, kMode>(view, m_bounds, m_scene_abs, m_leaf, r, hit,
-                                                     stats);
-    }
+    /// A split plane's coordinate, which the rounding of its distance is relative to.
+    static float plane_abs(const KdNode& node) { return std::fabs(node.split); }
 
-    /// Local pads (teapot in a stadium, issue 21). The walk thickens every plane by one pad,
-    /// 2^-16 max(|o|, scene magnitude): it covers the rounding of a plane crossing and of the
-    /// kernels of the triangles below, both relative to the coordinates involved. In a dense
-    /// cluster far smaller than the scene that pad spans the whole cluster and the walk visits
-    /// every leaf. So each node keeps the largest |coordinate| of its subtree (its split
-    /// planes, the boxes of the primitives in its leaves); where that is below the scene's,
-    /// plane() scales the plane distance so the walk's t bounds are those of the pad
-    /// 2^-16 max(|o|, subtree magnitude) (README, "Local pads"). Ancestors always have the
-    /// larger magnitude, so every restriction of a leaf's interval is padded for the kernels
-    /// of its primitives.
-    void compute_local_magnitudes(const PrimitiveSet& prims) {
-        // Nodes are in pre-order (children after their parent): one reverse pass.
-        m_local_abs.assign(m_nodes.size(), 0.0f);
-        m_local_pads = false;
-        const float floor_abs = m_scene_abs * kMinLocalShare;
-        const bool huge_free = m_scene_abs < 0x1p100f; // else s / c_inv might overflow: no scaling
-        for (size_t i = m_nodes.size(); i-- > 0;) {
-            const KdNode& node = m_nodes[i];
-            float m = floor_abs;
-            if (node.leaf()) {
-                for (uint32_t k = node.first_ref(); k < node.first_ref() + node.payload(); ++k) {
-                    const Bounds3f& b = prims.bounds(m_indices[k]);
-                    for (int a = 0; a < 3; ++a)
-                        m = std::max({m, std::fabs(b.lo[a]), std::fabs(b.hi[a])});
-                }
-            } else {
-                m = std::max(
-                    {m, std::fabs(node.split), m_local_abs[i + 1], m_local_abs[node.payload()]});
-            }
-            // Not finite (a primitive reaching infinity): the scene's pad, as before.
-            // Within 256x of the scene's: the scene's, so that scenes of one magnitude skip the
-            // scaling (a division per step) almost everywhere.
-            const bool small = std::isfinite(m) && huge_free && m < m_scene_abs * kLocalPadShrink;
-            m_local_abs[i] = small ? m : m_scene_abs;
-            m_local_pads |= small && !node.leaf(); // plane() reads inner nodes only
-        }
-        if (!m_local_pads) std::vector<float>().swap(m_local_abs);
-    }
     struct Split {
         double cost = kInf;
         float pos = 0.0f;
@@ -442,24 +382,13 @@ private:
         build_node(box_r, ids_r, events_r, depth + 1);
     }
 
-    /// The node layout as traverse_split_tree sees it. `pad` is the walk's (scene) pad; under
-    /// a node of smaller magnitude the distance s and 1/rate are scaled by c = pad / local pad
-    /// (and 1/c), so that (pad - c s) / (c rate) = (local pad - s) / rate: the walk's t bounds
-    /// for the local pad, to a few ulps of rounding (far below the 128 ulps the pad holds).
+    /// The node layout as traverse_split_tree sees it, with the local pads of split_tree.h.
     struct TreeView : SplitTreeNodes<KdNode> {
-        const float* local_abs; ///< null: every node has the scene's pad
-        float ray_abs, pad, scene_abs;
         void plane(uint32_t idx, const PreparedRay& r, float& s_o, float& inv) const {
             const int k = nodes[idx].axis();
             s_o = r.ray.origin[k] - nodes[idx].split;
             inv = r.inv_dir[k];
-            if (!local_abs) return; // no subtree of a smaller magnitude: the scene's pad
-            const float m = local_abs[idx];
-            if (m < scene_abs && ray_abs < scene_abs) {
-                const float c_inv = std::max(ray_abs, m) / std::max(ray_abs, scene_abs); // <= 1
-                s_o /= c_inv;
-                inv *= c_inv;
-            }
+            pads.scale(idx, s_o, inv);
         }
     };
 
@@ -470,8 +399,6 @@ private:
 
     // Build state and result beyond the base's.
     std::vector<uint8_t> m_side;
-    std::vector<float> m_local_abs; ///< per node: largest |coordinate| of its subtree
-    bool m_local_pads = false;      ///< some subtree has its own pad
     uint64_t m_empty_leaves = 0;
     double m_root_area = 0.0;
 };
