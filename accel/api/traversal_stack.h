@@ -37,24 +37,35 @@ inline void clip_above(float s_o, float inv, float pad, float& lo, float& hi) {
         lo = t > lo ? t : lo;
 }
 
+/// The pad's share of the coordinate magnitude it covers: 2^-16 R is ~128 float ulps of R.
+inline constexpr float kSplitTreePadShare = 0x1p-16f;
+
+/// The ray's part of the pad: 2^-16 |o|, at least 2^-126.
+inline float split_tree_ray_pad(const PreparedRay& r) {
+    const Vec3f& o = r.ray.origin;
+    const float ro = std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z)});
+    return std::max(ro * kSplitTreePadShare, 0x1p-126f);
+}
+
 /// Spatial slack of one ray: cells are treated as thickened by this much, which absorbs the
 /// rounding of split distances and of the primitive kernels. R = largest coordinate magnitude
-/// of the origin or the scene; 2^-16 R is ~128 float ulps of R.
+/// of the origin or the scene; the pad is 2^-16 R (at least 2^-126). A tree may give a node a
+/// smaller pad (Tree::pad; the local pads of accel/common/split_tree.h).
 inline float split_tree_pad(const PreparedRay& r, float scene_abs) {
-    const Vec3f& o = r.ray.origin;
-    const float ro = std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z), scene_abs});
-    return std::max(ro * 0x1p-16f, 0x1p-126f);
+    return std::max(split_tree_ray_pad(r), scene_abs * kSplitTreePadShare);
 }
 
 /// Walks a tree whose interior node idx has its "below" child at idx + 1 and its "above"
 /// child elsewhere, front to back, calling `leaf(idx)` for each reached leaf in ray order.
-/// Tree must provide `bool is_leaf(uint32_t)`, `uint32_t above(uint32_t)` and
+/// Tree must provide `bool is_leaf(uint32_t)`, `uint32_t above(uint32_t)`,
 /// `void plane(uint32_t, const PreparedRay&, float& s_o, float& inv)` (signed distance of the
-/// origin to the plane, positive above, and 1 / its rate along the ray). `leaf` returns true
-/// to stop the walk (any-hit found). A node is skipped only when its entry t exceeds the
-/// current r.ray.tmax (closed: an equal-t hit with a lower index may lie there).
-/// [tn, tf] is the ray's interval inside the (thickened) root cell. Returns true if stopped.
-template <int kStackSize, bool kStats, class Tree, class Leaf>
+/// origin to the plane, positive above, and 1 / its rate along the ray) and
+/// with kNodePads, `float pad(uint32_t, float walk_pad)` (the node's pad; walk_pad = `pad`
+/// below when the node has no pad of its own; without kNodePads every node has `pad`). `leaf`
+/// returns true to stop the walk (any-hit found). A node is skipped only when its entry t exceeds
+/// the current r.ray.tmax (closed: an equal-t hit with a lower index may lie there). [tn, tf] is
+/// the ray's interval inside the (thickened) root cell. Returns true if stopped.
+template <int kStackSize, bool kStats, bool kNodePads, class Tree, class Leaf>
 bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, float tn, float tf,
                          const StatsCounter<kStats>& count, Leaf&& leaf) {
     struct Entry {
@@ -78,8 +89,10 @@ bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, floa
             // thickened half-space; the far one starts where the ray enters its own. These are
             // clip_below / clip_above with the sign test hoisted (same bounds, same NaN rule).
             const bool towards_above = !std::signbit(inv);
-            const float t_b = (pad - s_o) * inv;  // boundary s = +pad of "below"
-            const float t_a = (-pad - s_o) * inv; // boundary s = -pad of "above"
+            float node_pad = pad;
+            if constexpr (kNodePads) node_pad = tree.pad(idx, pad);
+            const float t_b = (node_pad - s_o) * inv;  // boundary s = +pad of "below"
+            const float t_a = (-node_pad - s_o) * inv; // boundary s = -pad of "above"
             const float t_exit = towards_above ? t_b : t_a;
             const float t_enter = towards_above ? t_a : t_b;
             const uint32_t below = idx + 1, above = tree.above(idx);
@@ -112,7 +125,7 @@ bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, floa
 /// leaf's references in order. Besides what traverse_split_tree needs, Tree provides
 /// `std::pair<size_t, uint32_t> leaf_refs(uint32_t idx)` (first reference, count). Returns the
 /// closest hit into *hit (kAny false) or whether any hit exists (kAny true).
-template <bool kStats, bool kAny, LeafMode kMode, class Tree>
+template <bool kStats, bool kAny, LeafMode kMode, bool kNodePads, class Tree>
 bool query_split_tree(const Tree& tree, const Bounds3f& root, float scene_abs, const LeafRefs& refs,
                       PreparedRay& r, Hit* hit, TraversalStats* stats) {
     const StatsCounter<kStats> count{stats};
@@ -125,8 +138,8 @@ bool query_split_tree(const Tree& tree, const Bounds3f& root, float scene_abs, c
     }
     if (!(tn <= tf)) return false;
     bool found = false;
-    const bool stopped =
-        traverse_split_tree<kSplitTreeStackSize>(tree, r, pad, tn, tf, count, [&](uint32_t idx) {
+    const bool stopped = traverse_split_tree<kSplitTreeStackSize, kStats, kNodePads>(
+        tree, r, pad, tn, tf, count, [&](uint32_t idx) {
             const auto [first, n] = tree.leaf_refs(idx);
             if (n == 0) return false;
             count.leaf();

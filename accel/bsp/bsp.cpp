@@ -460,7 +460,6 @@ private:
             const Vec3f& d = r.ray.direction;
             s_o = n.normal[0] * o.x + n.normal[1] * o.y + n.normal[2] * o.z - n.offset;
             inv = 1.0f / (n.normal[0] * d.x + n.normal[1] * d.y + n.normal[2] * d.z);
-            pads.scale(idx, s_o, inv);
         }
     };
 

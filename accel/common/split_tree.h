@@ -16,42 +16,34 @@
 
 namespace accelbench {
 
-/// Local pads are at least this share of the scene's (2^-20: c <= 2^20 keeps s / c_inv finite).
+/// A subtree's magnitude is taken as at least this share of the scene's (so that no pad falls to
+/// the denormal range for a subtree at the origin).
 inline constexpr float kMinLocalShare = 0x1p-20f;
 /// A subtree gets its own pad only when its magnitude is below this share of the scene's.
 inline constexpr float kLocalPadShrink = 0x1p-8f;
 
-/// Local pads (teapot in a stadium, issue 21; proofs in accel/kdtree/README.md and
-/// accel/bsp/README.md). The walk thickens every plane by one pad, 2^-16 max(|o|, scene
-/// magnitude). Under an inner node whose subtree magnitude m (largest |coordinate| of its split
-/// planes and of the boxes of the primitives in its leaves) is below the scene's, scale() turns
-/// the plane distance s and 1/rate into s / c_inv and inv * c_inv, c_inv = local pad / pad, so
-/// that (pad - s / c_inv) * (inv * c_inv) = (local pad - s) * inv: the walk's t bounds for the
-/// local pad 2^-16 max(|o|, m), to a few ulps (far below the pad's 128).
+/// Local pads (teapot in a stadium, issue 21; the bound is written down in accel/bsp/README.md).
+/// The walk's pad is 2^-16 max(|o|, scene magnitude). A node whose subtree magnitude m (largest
+/// |coordinate| of its planes and of the boxes of the primitives in its leaves) is at least
+/// 1 / kLocalPadShrink times below the scene's gets the local pad 2^-16 max(|o|, m) =
+/// max(ray_pad, 2^-16 m) instead: one max per step, 2^-16 m precomputed per node (every other
+/// node stores 2^-16 x the scene's magnitude, which gives exactly the walk's pad).
 struct LocalPads {
-    const float* local_abs = nullptr; ///< per node; null: every node has the scene's pad
-    float ray_abs = 0.0f, scene_abs = 0.0f;
+    const float* node_pad = nullptr; ///< per node 2^-16 x its magnitude
+    float ray_pad = 0.0f;            ///< split_tree_ray_pad(r)
 
-    void scale(uint32_t idx, float& s_o, float& inv) const {
-        if (!local_abs) return; // no subtree of a smaller magnitude: the scene's pad
-        const float m = local_abs[idx];
-        if (m < scene_abs && ray_abs < scene_abs) {
-            const float c_inv = std::max(ray_abs, m) / std::max(ray_abs, scene_abs); // <= 1
-            s_o /= c_inv;
-            inv *= c_inv;
-        }
-    }
+    float pad(uint32_t idx) const { return std::max(ray_pad, node_pad[idx]); }
 };
 
 /// The node access every split tree's TreeView shares. Node provides leaf(), payload() (a leaf's
 /// reference count, an inner node's "above" child; "below" is the next node) and first_ref()
-/// (a leaf's first reference). Derived's TreeView adds `plane` (see traverse_split_tree), which
-/// ends with pads.scale(idx, s_o, inv).
+/// (a leaf's first reference). Derived's TreeView adds `plane` (see traverse_split_tree).
 template <class Node> struct SplitTreeNodes {
     const Node* nodes;
     LocalPads pads;
     bool is_leaf(uint32_t idx) const { return nodes[idx].leaf(); }
     uint32_t above(uint32_t idx) const { return nodes[idx].payload(); }
+    float pad(uint32_t idx, float) const { return pads.pad(idx); } ///< only with node pads
     std::pair<size_t, uint32_t> leaf_refs(uint32_t idx) const {
         return {nodes[idx].first_ref(), nodes[idx].payload()};
     }
@@ -68,13 +60,15 @@ protected:
     LeafMode leaf_mode() const { return m_leaf.mode(); }
     template <bool kStats, bool kAny, LeafMode kMode>
     bool traverse(PreparedRay& r, Hit* hit, TraversalStats* stats) const {
-        const Vec3f& o = r.ray.origin;
-        const LocalPads pads{m_local_pads ? m_local_abs.data() : nullptr,
-                             std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z)}),
-                             m_scene_abs};
-        return query_split_tree<kStats, kAny, kMode>(
-            typename Derived::TreeView{{m_nodes.data(), pads}}, m_bounds, m_scene_abs, m_leaf, r,
-            hit, stats);
+        // Trees without local pads (scenes of one magnitude) walk with the scene's pad alone,
+        // as before issue 21, without the per-node load.
+        const typename Derived::TreeView view{
+            {m_nodes.data(), {m_node_pads.data(), split_tree_ray_pad(r)}}};
+        if (m_node_pads.empty())
+            return query_split_tree<kStats, kAny, kMode, false>(view, m_bounds, m_scene_abs, m_leaf,
+                                                                r, hit, stats);
+        return query_split_tree<kStats, kAny, kMode, true>(view, m_bounds, m_scene_abs, m_leaf, r,
+                                                           hit, stats);
     }
 
     /// Resets the shared state for a build over `prims`. The depth cap is `max_depth_param`
@@ -84,8 +78,7 @@ protected:
         m_nodes.clear();
         m_indices.clear();
         m_leaf.clear();
-        std::vector<float>().swap(m_local_abs);
-        m_local_pads = false;
+        std::vector<float>().swap(m_node_pads);
         m_depth = 0;
         m_leaves = 0;
         m_sah = 0.0;
@@ -130,19 +123,18 @@ protected:
         info.sah_cost = m_sah;
         info.extra["max_depth"] = double(m_max_depth);
         // Not in `bytes` (tests/test_kdtree_bsp.cpp pins its layout formula): reported apart.
-        info.extra["local_pad_bytes"] = double(m_local_abs.size() * sizeof(float));
+        info.extra["local_pad_bytes"] = double(m_node_pads.size() * sizeof(float));
         return info;
     }
 
-    /// Each node's subtree magnitude (see LocalPads), kept only if some inner node's subtree
-    /// is at least 1 / kLocalPadShrink times smaller than the scene. Nodes are in pre-order
-    /// (children after their parent): one reverse pass. Ancestors always get the larger
-    /// magnitude, so every restriction of a leaf's interval is padded for its primitives.
+    /// Each node's pad (see LocalPads), kept only if some inner node's subtree is at least
+    /// 1 / kLocalPadShrink times smaller than the scene. Nodes are in pre-order (children after
+    /// their parent): one reverse pass over the subtree magnitudes. Ancestors always get the
+    /// larger magnitude, so every restriction of a leaf's interval is padded for its primitives.
     void compute_local_magnitudes(const PrimitiveSet& prims) {
-        m_local_abs.assign(m_nodes.size(), 0.0f);
-        m_local_pads = false;
+        std::vector<float> mag(m_nodes.size(), 0.0f);
+        bool local = false;
         const float floor_abs = m_scene_abs * kMinLocalShare;
-        const bool huge_free = m_scene_abs < 0x1p100f; // else s / c_inv might overflow: no scaling
         for (size_t i = m_nodes.size(); i-- > 0;) {
             const Node& node = m_nodes[i];
             float m = floor_abs;
@@ -153,17 +145,19 @@ protected:
                         m = std::max({m, std::fabs(b.lo[a]), std::fabs(b.hi[a])});
                 }
             } else {
-                m = std::max(
-                    {m, Derived::plane_abs(node), m_local_abs[i + 1], m_local_abs[node.payload()]});
+                m = std::max({m, Derived::plane_abs(node), mag[i + 1], mag[node.payload()]});
             }
             // Not finite (a primitive reaching infinity): the scene's pad, as before.
-            // Within 256x of the scene's: the scene's, so that scenes of one magnitude skip the
-            // scaling (a division per step) almost everywhere.
-            const bool small = std::isfinite(m) && huge_free && m < m_scene_abs * kLocalPadShrink;
-            m_local_abs[i] = small ? m : m_scene_abs;
-            m_local_pads |= small && !node.leaf(); // plane() reads inner nodes only
+            // Within 256x of the scene's: the scene's, so that scenes of one magnitude keep no
+            // array and skip the per-node load.
+            const bool small = std::isfinite(m) && m < m_scene_abs * kLocalPadShrink;
+            mag[i] = small ? m : m_scene_abs;
+            local |= small && !node.leaf(); // the walk reads inner nodes' pads only
         }
-        if (!m_local_pads) std::vector<float>().swap(m_local_abs);
+        m_node_pads.clear();
+        if (!local) return;
+        m_node_pads.resize(mag.size());
+        for (size_t i = 0; i < mag.size(); ++i) m_node_pads[i] = mag[i] * kSplitTreePadShare;
     }
 
     const PrimitiveSet* m_prims = nullptr;
@@ -172,8 +166,7 @@ protected:
     LeafRefs m_leaf;
     Bounds3f m_bounds;
     float m_scene_abs = 0.0f;       ///< largest coordinate magnitude of the scene box
-    std::vector<float> m_local_abs; ///< per node: its subtree magnitude (see LocalPads)
-    bool m_local_pads = false;      ///< some subtree has its own pad
+    std::vector<float> m_node_pads; ///< per node: 2^-16 x its magnitude, or empty (LocalPads)
     int m_max_depth = 0, m_depth = 0;
     uint64_t m_leaves = 0;
     double m_max_mb = 4096.0; ///< the max_mb parameter (Derived's constructor reads it)

@@ -388,7 +388,6 @@ private:
             const int k = nodes[idx].axis();
             s_o = r.ray.origin[k] - nodes[idx].split;
             inv = r.inv_dir[k];
-            pads.scale(idx, s_o, inv);
         }
     };
 
