@@ -698,6 +698,14 @@ TEST_CASE("Flattening over the cap is refused up front, naming the figure",
         CHECK(std::string(e.what()).find("20000 triangles, ~2 MiB, over the flattening cap of 1 "
                                          "MiB") != std::string::npos);
     }
+    // The same through the command line's --max-flatten-mb: exit 2 naming the figure and the
+    // option; the default cap loads it.
+    const test::CommandResult capped = test::run_cli("info --max-flatten-mb 1 " + big);
+    CHECK(capped.exit_code == 2);
+    CHECK(capped.output.find("over the flattening cap of 1 MiB (--max-flatten-mb") !=
+          std::string::npos);
+    CHECK(test::run_cli("--max-flatten-mb 1 info " + big).exit_code == 2);
+    CHECK(test::run_cli("info " + big).exit_code == 0);
 
     // glTF: mesh 0 promises 3,000,000 triangles, placed three times; refused before reading.
     const std::string json = gltf_json(R"({"byteLength": 204})");
