@@ -4,11 +4,11 @@
 #include "apps/commands.h"
 #include "core/errors.h"
 #include "core/image.h"
-#include "scenes/loaders/load.h"
 #include "core/rayfile.h"
 #include "integrators/effects.h"
 #include "integrators/whitted.h"
 #include "scenes/generators/spd.h"
+#include "scenes/loaders/load.h"
 
 #include <chrono>
 #include <cstdio>

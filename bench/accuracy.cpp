@@ -7,10 +7,10 @@
 #include "accel/conformance/compare.h"
 #include "bench/experiment.h"
 #include "core/errors.h"
-#include "scenes/loaders/load.h"
 #include "core/offset.h"
 #include "integrators/random.h"
 #include "integrators/ray_classes.h"
+#include "scenes/loaders/load.h"
 
 #include <algorithm>
 #include <array>

@@ -163,9 +163,9 @@ TEST_CASE("crosscheck: bad --max-linear-rays values are usage errors") {
 
 TEST_CASE("crosscheck: baseline rays that once failed are classified (regression)") {
     // Rays on which Embree or CGAL differed from linear in a 10M-ray run, before the t-bound,
-    // edge/cos and grazing rules of accel/conformance/compare.cpp: hits our watertight kernel declines
-    // by its own t error bound, grazing same-primitive t errors, edge cases at small angles.
-    // Each file is named <scene>-<baseline>-<class>.rays (tests/data/crosscheck/).
+    // edge/cos and grazing rules of accel/conformance/compare.cpp: hits our watertight kernel
+    // declines by its own t error bound, grazing same-primitive t errors, edge cases at small
+    // angles. Each file is named <scene>-<baseline>-<class>.rays (tests/data/crosscheck/).
     if (!Registry::instance().find("embree") || !Registry::instance().find("cgal-aabb")) {
         WARN("embree or cgal-aabb not built: regression rays not checked");
         return;

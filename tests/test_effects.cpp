@@ -3,10 +3,10 @@
 // images with the effect forced off against the scene without it, thread independence, and
 // the shipped effect scenes on every accelerator.
 #include "core/errors.h"
-#include "scenes/loaders/load.h"
 #include "core/sampling.h"
 #include "integrators/effects.h"
 #include "integrators/whitted.h"
+#include "scenes/loaders/load.h"
 #include "support/test_support.h"
 
 #include <catch2/catch.hpp>

@@ -6,8 +6,8 @@
 #include "support/test_support.h"
 
 #include "core/exact.h"
-#include "scenes/loaders/load.h"
 #include "core/rayfile.h"
+#include "scenes/loaders/load.h"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>

@@ -3,8 +3,8 @@
 /// entry, ray times of the cross-check ray classes, Embree's own motion blur and CGAL's refusal.
 #include "accel/api/registry.h"
 #include "core/errors.h"
-#include "scenes/loaders/load.h"
 #include "integrators/ray_classes.h"
+#include "scenes/loaders/load.h"
 #include "support/compare.h"
 #include "support/test_support.h"
 

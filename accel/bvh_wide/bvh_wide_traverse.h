@@ -5,8 +5,8 @@
 /// for the scalar ones. Define BVH_WIDE_QUERY_ATTR before including to decorate the entry
 /// points (the AVX2 unit flattens them so no shared inline function is emitted with AVX2 code).
 #include "accel/api/prune_window.h"
-#include "accel/common/sah_bvh.h"
 #include "accel/bvh_wide/bvh_wide_node.h"
+#include "accel/common/sah_bvh.h"
 
 #include <algorithm>
 
