@@ -64,8 +64,9 @@ inline float split_tree_pad(const PreparedRay& r, float scene_abs) {
 /// below when the node has no pad of its own; without kNodePads every node has `pad`). `leaf`
 /// returns true to stop the walk (any-hit found). A node is skipped only when its entry t exceeds
 /// the current r.ray.tmax (closed: an equal-t hit with a lower index may lie there). [tn, tf] is
-/// the ray's interval inside the (thickened) root cell. Returns true if stopped.
-template <int kStackSize, bool kStats, bool kNodePads, class Tree, class Leaf>
+/// the ray's interval inside the (thickened) root cell. Returns true if stopped. kNodePads
+/// defaults to false, so `traverse_split_tree<kStackSize>(...)` calls of plugins still compile.
+template <int kStackSize, bool kStats, bool kNodePads = false, class Tree, class Leaf>
 bool traverse_split_tree(const Tree& tree, const PreparedRay& r, float pad, float tn, float tf,
                          const StatsCounter<kStats>& count, Leaf&& leaf) {
     struct Entry {
