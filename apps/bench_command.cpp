@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 namespace accelbench::app {
 
@@ -98,11 +97,7 @@ Runner add_bench_command(CLI::App& app) {
             cfg->shard_index = s.index;
             cfg->shard_count = s.count;
         }
-        cfg->ray_classes.clear();
-        std::stringstream in(*rays);
-        std::string item;
-        while (std::getline(in, item, ','))
-            if (!item.empty()) cfg->ray_classes.push_back(item);
+        cfg->ray_classes = split_list(*rays);
         const size_t failed = run_bench_matrix(*cfg, *out);
         std::cerr << "accelbench: wrote " << *out << "\n";
         if (failed) {

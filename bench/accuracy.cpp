@@ -22,7 +22,6 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <sstream>
 #include <tuple>
 
 namespace accelbench {
@@ -512,15 +511,6 @@ std::string rate_text(const json& j, const char* key) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.3g", j[key]["rate"].get<double>());
     return buf;
-}
-
-std::vector<std::string> split_list(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    std::string item;
-    while (std::getline(in, item, ','))
-        if (!item.empty()) out.push_back(item);
-    return out;
 }
 
 } // namespace

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <thread>
 #include <unistd.h>
 
@@ -58,6 +59,15 @@ std::string source_file(const std::string& rel) {
 #else
     return "./" + rel;
 #endif
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    std::string item;
+    while (std::getline(in, item, ','))
+        if (!item.empty()) out.push_back(item);
+    return out;
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

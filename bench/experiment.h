@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 namespace accelbench {
 
@@ -24,6 +25,10 @@ TriangleTest triangle_test_option(const std::string& value);
 
 /// Capabilities a primitive set needs.
 uint32_t required_capabilities(const PrimitiveSet& prims);
+
+/// The non-empty items of a comma-separated list ("primary,,shadow" -> primary, shadow), as
+/// the --rays and --accels options take them.
+std::vector<std::string> split_list(const std::string& s);
 
 /// Write JSON to a file (pretty-printed); throws UsageError when the file cannot be written.
 void write_json(const std::string& path, const nlohmann::json& j);

@@ -34,15 +34,6 @@ using nlohmann::json;
 
 namespace {
 
-std::vector<std::string> split(const std::string& s, char sep) {
-    std::vector<std::string> out;
-    std::stringstream in(s);
-    std::string item;
-    while (std::getline(in, item, sep))
-        if (!item.empty()) out.push_back(item);
-    return out;
-}
-
 /// Accelerators that test every primitive (or every primitive's bounding volume) for every
 /// ray: O(N) per ray, so they trace a capped sample of each class (--max-linear-rays).
 bool linear_cost(const std::string& name) {
@@ -138,7 +129,7 @@ std::string hex_ray(const Ray& r) {
 json run_crosscheck(const CrosscheckArgs& args, std::ostream& log) {
     const Clock::time_point t_run = Clock::now();
     const std::clock_t cpu_run = std::clock();
-    const std::vector<std::string> classes = split(args.rays, ',');
+    const std::vector<std::string> classes = split_list(args.rays);
     if (classes.empty()) throw UsageError("--rays names no ray class");
     const std::vector<std::string> specs = Registry::instance().expand(args.accels);
     if (args.reference != "auto") Registry::instance().create(args.reference); // validate early
